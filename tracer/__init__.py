@@ -1,0 +1,21 @@
+"""raytree's tracer: the lecture's recursive (Whitted) ray tracer, headless.
+
+    scene = tracer.load_scene("assets/scenes/whitted.toml")   # or load_scene() for the default
+    image = tracer.render(scene).image      # (height, width, 3) linear float64
+    tree  = tracer.trace_pixel(scene, i, j) # the ray tree of pixel (i, j)
+
+No GL, window, GUI or VTK module is imported here (numba only once you trace).
+The model it follows is shared/spec/model.md; docs/model-notes.md says what it
+decides where that page is silent.
+"""
+
+from tracer.camera import Camera, CameraError
+from tracer.loader import DEFAULT_SCENE, SceneError, load_scene, parse_scene
+from tracer.raytree import PixelTree, Ray, format_tree, trace_pixel
+from tracer.tracing import RenderResult, render, render_image
+from tracer.scene import Scene
+
+__all__ = [
+    "Camera", "CameraError", "DEFAULT_SCENE", "PixelTree", "Ray", "RenderResult", "Scene",
+    "SceneError", "format_tree", "load_scene", "parse_scene", "render", "render_image", "trace_pixel",
+]

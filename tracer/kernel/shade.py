@@ -1,0 +1,142 @@
+"""Local illumination (slides 25–26), shadow rays, and the directions of secondary rays (18–20).
+
+``spawn`` is the one place where a secondary ray gets its origin: it owns the
+self-intersection rule (shared/spec/model.md §8).
+"""
+
+import math
+
+from tracer.kernel.shapes import crossings
+from tracer.kernel.vec import inline, dot, jit, madd, max_abs, mul, norm, put3, row3, sub, unit
+from tracer.layout import (
+    FP_AMBIENT, FP_OFFSET, L_INTENSITY, L_POSITION, M_CHECKER, M_CHECKER_SIZE, M_COLOR,
+    M_COLOR2, M_KA, M_KD, M_KS, M_KT, M_SHININESS, M_SPECULAR, RC_SHADOWS, RC_TRUNCATED,
+    S_BLOCK_T, S_BLOCKER, S_DIFFUSE, S_DIRECTION, S_DISTANCE, S_LIGHT, S_N_DOT_L, S_NODE,
+    S_R_DOT_V, S_SPECULAR, S_TRANSMITTANCE,
+)
+
+
+@inline
+def offset_size(P, p, o, t):
+    """How far a secondary ray starts off the surface: OFFSET·(max|P| + max|O| + t).
+
+    It scales with the magnitude of the numbers that made the hit point, so the
+    rule holds at any scene scale and distance from the origin (Ray Tracing Gems
+    ch. 6; shared/research/hard-cases.md items 1–3), where a fixed ε fails.
+    """
+    return P.fp[FP_OFFSET] * (max_abs(p) + max_abs(o) + t)
+
+
+@jit
+def spawn(p, n_out, direction, eps):
+    """Origin of a secondary ray leaving surface point p: pushed by eps along the
+    normal, to the side the ray goes (outside for reflected and shadow rays,
+    inside for transmitted ones: hard case 6)."""
+    return madd(p, n_out, eps if dot(direction, n_out) > 0.0 else -eps)
+
+
+@jit
+def reflect(d, n):
+    """R = D − 2(D·N)N  (slide 18, for the incoming direction D)."""
+    return unit(madd(d, n, -2.0 * dot(d, n)))
+
+
+@jit
+def refract(d, n, eta):
+    """Snell's law (slides 19–20): T = η·D + (η cos θi − cos θt)·N, η = ηi/ηt.
+
+    D and N unit, N facing D (cos θi = −D·N > 0). Returns (T, tir): ``tir`` is
+    True when 1 − η²(1 − cos²θi) ≤ 0 (total internal reflection, no T).
+    η = 1 exactly gives T = D with no TIR at any angle (hard case 19).
+    """
+    if eta == 1.0:
+        return d, False
+    cos_i = -dot(d, n)
+    k = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
+    if k <= 0.0:
+        return d, True
+    cos_t = math.sqrt(k)
+    return unit(madd(mul(d, eta), n, eta * cos_i - cos_t)), False
+
+
+@inline
+def surface_color(P, k, p, n_out, eps):
+    """Od at p: the material colour, or the solid checker's two colours where
+    ⌊x/s⌋ + ⌊y/s⌋ + ⌊z/s⌋ is even / odd. The point is taken just inside the
+    surface, so a floor lying on a cell boundary (y = 0) gets one colour."""
+    m = P.mat[k]
+    if m[M_CHECKER] == 0.0:
+        return row3(m, M_COLOR)
+    q = madd(p, n_out, -eps)
+    s = m[M_CHECKER_SIZE]
+    parity = (math.floor(q[0] / s) + math.floor(q[1] / s) + math.floor(q[2] / s)) % 2.0
+    return row3(m, M_COLOR2) if parity == 1.0 else row3(m, M_COLOR)
+
+
+@inline
+def shadow_transmittance(P, o, d, t_light, early_exit):
+    """Sₗ: the product of kt over every surface the shadow ray crosses before the light.
+
+    Returns (S, first blocker or −1, its t). Shadow rays are not refracted.
+    """
+    s, blocker, t_block = 1.0, -1, math.inf
+    for k in range(P.obj_i.shape[0]):
+        count, first = crossings(P, k, o, d, t_light)
+        if count > 0:
+            s *= P.mat[k, M_KT] ** count
+            if first < t_block:
+                blocker, t_block = k, first
+            if s == 0.0 and early_exit:
+                break
+    return s, blocker, t_block
+
+
+@inline
+def local_light(P, k, p, N, V, n_out, eps, node, shadows, rc, record, counts):
+    """I_local = ka·Ia·Od + Σₗ Sₗ·Iₗ·[kd·Od·max(N·Lₗ, 0) + ks·Os·max(Rₗ·V, 0)^n]  (slide 25).
+
+    Rₗ = 2(N·Lₗ)N − Lₗ; no distance attenuation. A light with N·Lₗ ≤ 0 (or at p
+    itself) adds nothing and casts no shadow ray. Returns (I_local, Od).
+    """
+    m = P.mat[k]
+    od = surface_color(P, k, p, n_out, eps)
+    os_ = row3(m, M_SPECULAR)
+    ka, kd, ks, shininess = m[M_KA], m[M_KD], m[M_KS], m[M_SHININESS]
+    ia = row3(P.fp, FP_AMBIENT)
+    r, g, b = ka * ia[0] * od[0], ka * ia[1] * od[1], ka * ia[2] * od[2]
+    for light in range(P.lights.shape[0]):
+        to_light = sub(row3(P.lights[light], L_POSITION), p)
+        distance = norm(to_light)
+        if distance == 0.0:
+            continue
+        L = mul(to_light, 1.0 / distance)
+        n_dot_l = dot(N, L)
+        if n_dot_l <= 0.0:
+            continue
+        origin = spawn(p, n_out, L, eps)
+        t_light = norm(sub(row3(P.lights[light], L_POSITION), origin))
+        counts[3] += 1
+        s, blocker, t_block = shadow_transmittance(P, origin, L, t_light, not record)
+        r_dot_v = max(dot(madd(mul(N, 2.0 * n_dot_l), L, -1.0), V), 0.0)
+        spec = ks * r_dot_v ** shininess
+        il = row3(P.lights[light], L_INTENSITY)
+        diffuse = (kd * od[0] * n_dot_l, kd * od[1] * n_dot_l, kd * od[2] * n_dot_l)
+        specular = (spec * os_[0], spec * os_[1], spec * os_[2])
+        r += s * il[0] * (diffuse[0] + specular[0])
+        g += s * il[1] * (diffuse[1] + specular[1])
+        b += s * il[2] * (diffuse[2] + specular[2])
+        if record and rc[RC_TRUNCATED] == 0:
+            row = rc[RC_SHADOWS]
+            if row >= shadows.shape[0]:
+                rc[RC_TRUNCATED] = 1
+                continue
+            rc[RC_SHADOWS] += 1
+            rec = shadows[row]
+            rec[S_NODE], rec[S_LIGHT] = node, light
+            put3(rec, S_DIRECTION, L)
+            rec[S_DISTANCE], rec[S_TRANSMITTANCE] = t_light, s
+            rec[S_BLOCKER], rec[S_BLOCK_T] = blocker, t_block
+            rec[S_N_DOT_L], rec[S_R_DOT_V] = n_dot_l, r_dot_v
+            put3(rec, S_DIFFUSE, diffuse)
+            put3(rec, S_SPECULAR, specular)
+    return (r, g, b), od

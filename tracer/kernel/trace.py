@@ -1,0 +1,224 @@
+"""The recursive ray tracer (slides 15–27) and the image kernel (slides 11–12, 30–31).
+
+    I(P) = I_local(P) + kr·I(P_r) + kt·I(P_t)      (slide 27)
+
+Expanding the recursion, a pixel is Σ w·I_local over the rays of its tree plus
+w·background for each ray that leaves the scene, where w is the product of the
+k's along the path (the ray's weight). ``trace_ray`` walks the tree with an
+explicit stack in that form, so deep trees (TIR trapped in a ball, two facing
+mirrors) never hit a recursion limit. The same function renders the image and,
+with ``record`` on, writes every ray to the ray-tree arrays: the tree and the
+image cannot disagree.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from tracer.kernel.shade import local_light, offset_size, reflect, refract, spawn
+from tracer.kernel.shapes import first_hit, surface
+from tracer.kernel.vec import inline, OPTIONS, dot, jit, madd, mul, put3, row3, unit
+from tracer.layout import (
+    FP_AMBIENT, FP_BACKGROUND, FP_DU, FP_DV, FP_EYE_VCS, FP_EYE_WORLD, FP_MIN_CONTRIBUTION, FP_N, FP_U,
+    FP_V, FP_WL, FP_WT, IP_GRID_K, IP_JITTER, IP_MAX_DEPTH, IP_SEED, M_IOR, M_KA, M_KR, M_KT,
+    N_AMBIENT, N_DEPTH, N_DIRECTION, N_ENTERING, N_HIT, N_KIND, N_KR, N_KT, N_LOCAL, N_NORMAL,
+    N_OBJECT, N_OD, N_ORIGIN, N_PARENT, N_POINT, N_SAMPLE, N_SHADOW_COUNT, N_SHADOW_FIRST,
+    N_STOP, N_T, N_TIR, N_WEIGHT, PRIMARY, RC_NODES, RC_SHADOWS, RC_TRUNCATED,
+    REFLECTED, STOP_CONTRIBUTION, STOP_DEPTH, STOP_MISS, TRANSMITTED,
+)
+
+# Stack rows: origin (0..2), direction (3..5), weight, depth, kind, parent node, tir.
+_WEIGHT, _DEPTH, _KIND, _PARENT, _TIR = 6, 7, 8, 9, 10
+_STACK_FIELDS = 11
+
+
+def stack_for(max_depth: int, chunks: int = 0) -> np.ndarray:
+    """The ray stack of one pixel's tree (or of each of ``chunks`` parallel chunks):
+    depth first, it never holds more than max_depth + 2 rays."""
+    shape = (2 * max_depth + 4, _STACK_FIELDS)
+    return np.empty((chunks, *shape) if chunks else shape)
+
+
+@inline
+def _push(stack, top, o, d, weight, depth, kind, parent, tir):
+    row = stack[top]
+    put3(row, 0, o)
+    put3(row, 3, d)
+    row[_WEIGHT], row[_DEPTH], row[_KIND], row[_PARENT], row[_TIR] = weight, depth, kind, parent, tir
+    return top + 1
+
+
+@inline
+def _child_stop(P, depth, weight):
+    """Why a child ray of this depth and weight is not traced (slide 24), or 0."""
+    if depth > P.ip[IP_MAX_DEPTH]:
+        return STOP_DEPTH
+    if weight < P.fp[FP_MIN_CONTRIBUTION]:
+        return STOP_CONTRIBUTION
+    return 0
+
+
+@inline
+def _new_node(nodes, rc, o, d, weight, depth, kind, parent, tir, sample):
+    row = rc[RC_NODES]
+    if rc[RC_TRUNCATED] != 0 or row >= nodes.shape[0]:
+        rc[RC_TRUNCATED] = 1
+        return -1
+    rc[RC_NODES] += 1
+    rec = nodes[row]
+    rec[:] = 0.0
+    rec[N_PARENT], rec[N_KIND], rec[N_DEPTH], rec[N_WEIGHT] = parent, kind, depth, weight
+    put3(rec, N_ORIGIN, o)
+    put3(rec, N_DIRECTION, d)
+    rec[N_TIR], rec[N_SAMPLE], rec[N_OBJECT] = tir, sample, -1
+    rec[N_SHADOW_FIRST] = rc[RC_SHADOWS]
+    return row
+
+
+@jit
+def trace_ray(P, o, d, stack, nodes, shadows, rc, record, counts, sample):
+    """I of the primary ray o + t·d (d unit): the whole ray tree, depth first.
+
+    ``counts`` gains the rays traced by kind (primary, reflected, transmitted, shadow).
+    """
+    bg = row3(P.fp, FP_BACKGROUND)
+    r, g, b = 0.0, 0.0, 0.0
+    top = _push(stack, 0, o, d, 1.0, 0, PRIMARY, -1, 0)
+    while top > 0:
+        top -= 1
+        ray = stack[top]
+        o, d = row3(ray, 0), row3(ray, 3)
+        w, depth, kind = ray[_WEIGHT], int(ray[_DEPTH]), int(ray[_KIND])
+        counts[kind] += 1
+        node = -1
+        if record:
+            node = _new_node(nodes, rc, o, d, w, depth, kind, int(ray[_PARENT]), ray[_TIR], sample)
+        t, k, part = _nearest(P, o, d)
+        if k < 0:
+            r, g, b = r + w * bg[0], g + w * bg[1], b + w * bg[2]
+            if node >= 0:
+                nodes[node, N_STOP] = STOP_MISS
+            continue
+        p, n_out = surface(P, k, part, o, d, t)
+        entering = dot(d, n_out) < 0.0
+        N = n_out if entering else mul(n_out, -1.0)
+        eps = offset_size(P, p, o, t)
+        local, od = local_light(P, k, p, N, mul(d, -1.0), n_out, eps, node, shadows, rc,
+                                record and node >= 0, counts)
+        r, g, b = r + w * local[0], g + w * local[1], b + w * local[2]
+
+        # Secondary rays (slides 17–20); the transmitted one is pushed first so
+        # the reflected one is traced (and recorded) first.
+        kr, kt = P.mat[k, M_KR], P.mat[k, M_KT]
+        stop, tir = 0, False
+        if kt > 0.0:
+            ior = P.mat[k, M_IOR]
+            eta = 1.0 / ior if entering else ior
+            T, tir = refract(d, N, eta)
+            if not tir:
+                why = _child_stop(P, depth + 1, w * kt)
+                if why == 0:
+                    top = _push(stack, top, spawn(p, n_out, T, eps), T, w * kt, depth + 1,
+                                TRANSMITTED, node, 0)
+                stop = why
+        k_reflect = kr + kt if tir else kr
+        if k_reflect > 0.0:
+            R = reflect(d, N)
+            why = _child_stop(P, depth + 1, w * k_reflect)
+            if why == 0:
+                top = _push(stack, top, spawn(p, n_out, R, eps), R, w * k_reflect, depth + 1,
+                            REFLECTED, node, 1 if tir else 0)
+            if stop == 0:
+                stop = why
+        if node >= 0:
+            rec = nodes[node]
+            rec[N_HIT], rec[N_T], rec[N_OBJECT] = 1.0, t, k
+            rec[N_ENTERING] = 1.0 if entering else 0.0
+            put3(rec, N_POINT, p)
+            put3(rec, N_NORMAL, N)
+            put3(rec, N_LOCAL, local)
+            put3(rec, N_OD, od)
+            ka, ia = P.mat[k, M_KA], row3(P.fp, FP_AMBIENT)
+            put3(rec, N_AMBIENT, (ka * ia[0] * od[0], ka * ia[1] * od[1], ka * ia[2] * od[2]))
+            rec[N_KR], rec[N_KT], rec[N_STOP] = kr, kt, stop
+            rec[N_SHADOW_COUNT] = rc[RC_SHADOWS] - rec[N_SHADOW_FIRST]
+    return r, g, b
+
+
+@inline
+def _nearest(P, o, d):
+    """The closest hit over all objects (slide 14); ties go to the earlier object."""
+    best_t, best_k, best_part = math.inf, -1, -1
+    for k in range(P.obj_i.shape[0]):
+        t, part = first_hit(P, k, o, d, best_t)
+        if t < best_t:
+            best_t, best_k, best_part = t, k, part
+    return best_t, best_k, best_part
+
+
+@jit
+def _uniform(seed, i, j, m, dim):
+    """A reproducible uniform number in [0, 1) for (seed, pixel, sample, dimension):
+    splitmix64 hashing, the same whichever thread renders the pixel."""
+    x = np.uint64(seed)
+    for value in (i, j, m, dim):
+        x = x ^ np.uint64(value)
+        x = x + np.uint64(0x9E3779B97F4A7C15)
+        x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        x = x ^ (x >> np.uint64(31))
+    return float(x >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@inline
+def primary_ray(P, i, j, m):
+    """Sample m of pixel (i, j): through (u_i, v_j, 0) for one sample, else through the
+    centre (grid) or a random point (jitter) of sub-cell m of the k×k grid over
+    [u_i ± Δu/2] × [v_j ± Δv/2]. dir = ((u, v, 0) − e)M, normalised (slides 11–12, 31)."""
+    fp = P.fp
+    u = fp[FP_WL] + i * fp[FP_DU]
+    v = fp[FP_WT] - j * fp[FP_DV]
+    k = P.ip[IP_GRID_K]
+    if k > 1:
+        a, b = m % k, m // k
+        su, sv = 0.5, 0.5
+        if P.ip[IP_JITTER]:
+            su = _uniform(P.ip[IP_SEED], i, j, m, 0)
+            sv = _uniform(P.ip[IP_SEED], i, j, m, 1)
+        u += ((a + su) / k - 0.5) * fp[FP_DU]
+        v -= ((b + sv) / k - 0.5) * fp[FP_DV]
+    e = row3(fp, FP_EYE_VCS)
+    du, dv, dn = u - e[0], v - e[1], -e[2]
+    d = madd(madd(mul(row3(fp, FP_U), du), row3(fp, FP_V), dv), row3(fp, FP_N), dn)
+    return row3(fp, FP_EYE_WORLD), unit(d)
+
+
+@jit
+def trace_pixel(P, i, j, s0, s1, stack, nodes, shadows, rc, record, counts):
+    """Σ over samples s0..s1−1 of pixel (i, j) of I(primary ray); the caller divides."""
+    r, g, b = 0.0, 0.0, 0.0
+    for m in range(s0, s1):
+        o, d = primary_ray(P, i, j, m)
+        c = trace_ray(P, o, d, stack, nodes, shadows, rc, record, counts, m)
+        r, g, b = r + c[0], g + c[1], b + c[2]
+    return r, g, b
+
+
+@njit(parallel=True, **OPTIONS)
+def render_pixels(P, pixels, s0, s1, out, stacks, counts):
+    """Trace samples s0..s1−1 of each (i, j) in ``pixels`` into ``out`` (sums).
+
+    The pixels are dealt out round-robin over ``len(stacks)`` chunks, so each
+    thread gets sky and objects alike; chunk c uses ``stacks[c]`` and adds its
+    rays by kind to ``counts[c]``. Nothing is allocated here (see vec.OPTIONS).
+    """
+    chunks = stacks.shape[0]
+    n = pixels.shape[0]
+    nodes = stacks[0, :0, :0]
+    for c in prange(chunks):
+        rc = counts[c, 4:]
+        for idx in range(c, n, chunks):
+            rgb = trace_pixel(P, pixels[idx, 0], pixels[idx, 1], s0, s1, stacks[c], nodes, nodes,
+                              rc, False, counts[c])
+            out[idx, 0], out[idx, 1], out[idx, 2] = rgb[0], rgb[1], rgb[2]

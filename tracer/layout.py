@@ -1,0 +1,76 @@
+"""Column numbers of the flat arrays that the compiled kernel reads and writes.
+
+Plain integers (no numba here): :mod:`tracer.pack` fills the arrays, the kernel
+reads them (numba freezes module-level ints as constants), and
+:mod:`tracer.raytree` turns the recorded rows back into a ray tree.
+"""
+
+# Shapes (obj_i[:, O_KIND]).
+SPHERE, PLANE, BOX, TRIANGLE, MESH = range(5)
+SHAPE_CODES = {"sphere": SPHERE, "plane": PLANE, "box": BOX, "triangle": TRIANGLE, "mesh": MESH}
+
+# obj_i: per object integers.
+O_KIND, O_MATERIAL, O_TRANSFORMED, O_TRI_START, O_TRI_COUNT = range(5)
+OBJ_INT_FIELDS = 5
+# obj_f: per object shape numbers (object space).
+#   sphere: centre (0..2), radius (3); plane: point (0..2), unit normal (3..5);
+#   box, triangle and mesh: bounds min (0..2), max (3..5).
+OBJ_FLOAT_FIELDS = 6
+
+# mat: per material.
+M_COLOR, M_SPECULAR = 0, 3
+M_KA, M_KD, M_KS, M_SHININESS, M_KR, M_KT, M_IOR = range(6, 13)
+M_CHECKER, M_COLOR2, M_CHECKER_SIZE = 13, 14, 17
+MAT_FIELDS = 18
+
+# lights: position (0..2), intensity (3..5).
+L_POSITION, L_INTENSITY = 0, 3
+LIGHT_FIELDS = 6
+
+# fp: float settings.
+FP_WL, FP_WR, FP_WB, FP_WT = range(4)
+FP_EYE_VCS = 4          # eu, ev, en
+FP_EYE_WORLD = 7        # e M + r
+FP_U, FP_V, FP_N = 10, 13, 16   # rows of M
+FP_DU, FP_DV = 19, 20
+FP_MIN_CONTRIBUTION = 21
+FP_BACKGROUND = 22
+FP_AMBIENT = 25
+FP_OFFSET = 28          # self-intersection offset, relative to the hit's magnitude
+FLOAT_FIELDS = 29
+
+# ip: integer settings.
+IP_WIDTH, IP_HEIGHT, IP_MAX_DEPTH, IP_SAMPLES, IP_GRID_K, IP_JITTER, IP_SEED = range(7)
+INT_FIELDS = 7
+
+#: Default self-intersection offset: a secondary ray starts this far off the
+#: surface, times (max|P| + max|O| + t) of its hit, so it scales with the scene.
+OFFSET_SCALE = 1e-9
+
+# Ray kinds (also the columns of the ray counts).
+PRIMARY, REFLECTED, TRANSMITTED, SHADOW = range(4)
+KIND_NAMES = ("primary", "reflected", "transmitted", "shadow")
+# Why a ray spawned no child although its material asked for one.
+STOP_NONE, STOP_MISS, STOP_DEPTH, STOP_CONTRIBUTION = range(4)
+STOP_NAMES = (None, "miss", "depth", "contribution")
+
+# Recorded ray-tree nodes (one row per ray).
+N_PARENT, N_KIND, N_DEPTH, N_WEIGHT = range(4)
+N_ORIGIN, N_DIRECTION = 4, 7
+N_HIT, N_T, N_POINT, N_NORMAL = 10, 11, 12, 15
+N_OBJECT, N_ENTERING = 18, 19
+N_LOCAL = 20
+N_TIR, N_STOP, N_SAMPLE = 23, 24, 25
+N_KR, N_KT = 26, 27
+N_OD, N_AMBIENT = 28, 31
+N_SHADOW_FIRST, N_SHADOW_COUNT = 34, 35
+NODE_FIELDS = 36
+
+# Recorded shadow rays (one row per shadow ray).
+S_NODE, S_LIGHT, S_DIRECTION, S_DISTANCE = 0, 1, 2, 5
+S_TRANSMITTANCE, S_BLOCKER, S_BLOCK_T = 6, 7, 8
+S_N_DOT_L, S_R_DOT_V, S_DIFFUSE, S_SPECULAR = 9, 10, 11, 14
+SHADOW_FIELDS = 17
+
+# rc: recording counters.
+RC_NODES, RC_SHADOWS, RC_TRUNCATED = range(3)

@@ -1,0 +1,114 @@
+"""Scene → the flat float64/int64 arrays that the compiled kernel reads.
+
+Only what the scene uses is packed: no triangle array without triangles, no
+transform work for objects without a transform (``O_TRANSFORMED`` = 0).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from tracer import layout as L
+from tracer.scene import Box, Mesh, Plane, Scene, Sphere, Triangle
+
+
+class Packed(NamedTuple):
+    """A scene as arrays (see :mod:`tracer.layout` for the columns)."""
+
+    obj_i: np.ndarray    # (objects, OBJ_INT_FIELDS) int64
+    obj_f: np.ndarray    # (objects, OBJ_FLOAT_FIELDS) float64
+    obj_inv: np.ndarray  # (objects, 3, 4) world → object
+    obj_fwd: np.ndarray  # (objects, 3, 4) object → world
+    obj_nrm: np.ndarray  # (objects, 3, 3) normals object → world: (M⁻¹)ᵀ
+    tris: np.ndarray     # (triangles, 3, 3) object-space vertices
+    mat: np.ndarray      # (objects, MAT_FIELDS): each object's material, checker included
+    lights: np.ndarray   # (lights, LIGHT_FIELDS)
+    fp: np.ndarray       # (FLOAT_FIELDS,)
+    ip: np.ndarray       # (INT_FIELDS,)
+
+
+def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
+    """Flatten ``scene``; ``offset_scale`` = 0 switches the self-intersection offset off
+    (only for tests that show acne appears without it)."""
+    n = len(scene.objects)
+    obj_i = np.zeros((n, L.OBJ_INT_FIELDS), np.int64)
+    obj_f = np.zeros((n, L.OBJ_FLOAT_FIELDS))
+    obj_inv = np.zeros((n, 3, 4))
+    obj_fwd = np.zeros((n, 3, 4))
+    obj_nrm = np.zeros((n, 3, 3))
+    mat = np.zeros((n, L.MAT_FIELDS))
+    tris = []
+    for k, obj in enumerate(scene.objects):
+        shape = obj.shape
+        obj_i[k, L.O_KIND] = L.SHAPE_CODES[obj.kind]
+        obj_i[k, L.O_MATERIAL] = k
+        mat[k] = _material_row(scene.material_of(obj))
+        forward = obj.transform.array if obj.transform is not None else np.eye(4)
+        obj_i[k, L.O_TRANSFORMED] = obj.transform is not None
+        inverse = np.linalg.inv(forward)
+        obj_fwd[k], obj_inv[k] = forward[:3], inverse[:3]
+        obj_nrm[k] = inverse[:3, :3].T
+        if isinstance(shape, Sphere):
+            obj_f[k, :4] = (*shape.center, shape.radius)
+        elif isinstance(shape, Plane):
+            obj_f[k, :6] = (*shape.point, *shape.normal)
+        elif isinstance(shape, Box):
+            obj_f[k, :6] = (*shape.min, *shape.max)
+        else:
+            corners = (np.array(shape.vertices) if isinstance(shape, Triangle)
+                       else np.asarray(shape.vertices)[np.asarray(shape.faces)].reshape(-1, 3, 3))
+            corners = corners.reshape(-1, 3, 3)
+            obj_i[k, L.O_TRI_START] = sum(len(t) for t in tris)
+            obj_i[k, L.O_TRI_COUNT] = len(corners)
+            obj_f[k, :3], obj_f[k, 3:] = corners.reshape(-1, 3).min(0), corners.reshape(-1, 3).max(0)
+            tris.append(corners)
+    lights = np.array([[*l.position, *l.intensity] for l in scene.lights], dtype=np.float64).reshape(-1, L.LIGHT_FIELDS)
+    return Packed(
+        obj_i=obj_i, obj_f=obj_f, obj_inv=obj_inv, obj_fwd=obj_fwd, obj_nrm=obj_nrm,
+        tris=np.concatenate(tris) if tris else np.zeros((0, 3, 3)),
+        mat=mat, lights=lights,
+        fp=_float_settings(scene, offset_scale), ip=_int_settings(scene),
+    )
+
+
+def _material_row(m) -> np.ndarray:
+    row = np.zeros(L.MAT_FIELDS)
+    row[L.M_COLOR:L.M_COLOR + 3] = m.color
+    row[L.M_SPECULAR:L.M_SPECULAR + 3] = m.specular_color
+    row[[L.M_KA, L.M_KD, L.M_KS, L.M_SHININESS, L.M_KR, L.M_KT, L.M_IOR]] = (
+        m.ka, m.kd, m.ks, m.shininess, m.kr, m.kt, m.ior)
+    if m.checker is not None:
+        row[L.M_CHECKER] = 1.0
+        row[L.M_COLOR2:L.M_COLOR2 + 3] = m.checker.color2
+        row[L.M_CHECKER_SIZE] = m.checker.size
+    return row
+
+
+def _float_settings(scene: Scene, offset_scale: float) -> np.ndarray:
+    cam, r = scene.camera, scene.render
+    fp = np.zeros(L.FLOAT_FIELDS)
+    fp[L.FP_WL:L.FP_WT + 1] = cam.window
+    fp[L.FP_EYE_VCS:L.FP_EYE_VCS + 3] = cam.eye
+    fp[L.FP_EYE_WORLD:L.FP_EYE_WORLD + 3] = cam.eye_world
+    fp[L.FP_U:L.FP_U + 3], fp[L.FP_V:L.FP_V + 3], fp[L.FP_N:L.FP_N + 3] = cam.u, cam.v, cam.n
+    fp[L.FP_DU], fp[L.FP_DV] = cam.pixel_step(scene.image.width, scene.image.height)
+    fp[L.FP_MIN_CONTRIBUTION] = r.min_contribution
+    fp[L.FP_BACKGROUND:L.FP_BACKGROUND + 3] = r.background
+    fp[L.FP_AMBIENT:L.FP_AMBIENT + 3] = r.ambient
+    fp[L.FP_OFFSET] = offset_scale
+    return fp
+
+
+def _int_settings(scene: Scene) -> np.ndarray:
+    r = scene.render
+    ip = np.zeros(L.INT_FIELDS, np.int64)
+    ip[L.IP_WIDTH], ip[L.IP_HEIGHT] = scene.image.width, scene.image.height
+    ip[L.IP_MAX_DEPTH] = r.max_depth
+    ip[L.IP_SAMPLES] = r.samples_per_pixel
+    ip[L.IP_GRID_K] = math.isqrt(r.samples_per_pixel)
+    ip[L.IP_JITTER] = r.sampler == "jitter"
+    ip[L.IP_SEED] = r.seed
+    return ip

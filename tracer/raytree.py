@@ -1,0 +1,224 @@
+"""The ray tree of one pixel (slides 21–23), built from the rows the kernel recorded.
+
+Each :class:`Ray` is a node: its hit, its local Phong term and shadow rays, and
+its reflected / transmitted children. Its colour is the lecture's recursion
+evaluated on the recorded tree: ``color = local + Σ k·child.color`` (kr for a
+reflected child, kt for a transmitted one, kr + kt for a TIR reflection), or
+the background for a ray that leaves the scene. ``PixelTree.color`` is the
+kernel's own sum for the pixel: the value the rendered image holds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tracer import layout as L
+from tracer.pack import pack
+from tracer.tracing import record_pixel
+from tracer.scene import Scene
+
+
+def _v(row: np.ndarray, start: int) -> list[float]:
+    return [float(x) for x in row[start:start + 3]]
+
+
+@dataclass
+class Hit:
+    t: float
+    point: list[float]
+    normal: list[float]          # unit, facing the incoming ray
+    object: int
+    object_name: str
+    entering: bool
+    material: str
+    surface_color: list[float]   # Od at the point (the checker resolved)
+    ambient: list[float]         # ka·Ia·Od
+    kr: float
+    kt: float
+
+
+@dataclass
+class ShadowRay:
+    light: int
+    direction: list[float]
+    transmittance: float         # Sₗ
+    blocked_by: int | None       # nearest surface crossed, where Sₗ < 1
+    blocked_t: float | None
+    distance: float              # to the light
+    n_dot_l: float
+    r_dot_v: float
+    diffuse: list[float]         # kd·Od·(N·L)
+    specular: list[float]        # ks·Os·(R·V)^n
+
+    def to_json(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass
+class Ray:
+    kind: str                    # primary | reflected | transmitted
+    depth: int
+    weight: float
+    origin: list[float]
+    direction: list[float]
+    hit: Hit | None
+    local: list[float]
+    shadow: list[ShadowRay]
+    children: list[Ray]
+    tir: bool
+    stop: str | None             # miss | depth | contribution | None
+    color: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    sample: int = 0
+
+    def walk(self):
+        """This ray and all below it, depth first."""
+        yield self
+        for child in self.children:
+            yield from child.walk()
+
+    def to_json(self) -> dict:
+        return {
+            "kind": self.kind, "depth": self.depth, "weight": self.weight,
+            "origin": self.origin, "direction": self.direction,
+            "hit": dict(self.hit.__dict__) if self.hit else None,
+            "local": self.local, "shadow": [s.to_json() for s in self.shadow],
+            "children": [c.to_json() for c in self.children],
+            "tir": self.tir, "stop": self.stop, "color": self.color,
+        }
+
+
+@dataclass
+class PixelTree:
+    pixel: tuple[int, int]
+    color: list[float]            # mean over samples: the image's value at [j, i]
+    samples: list[Ray]            # one tree per primary ray
+    truncated: bool = False       # recording stopped at MAX_RECORDED_RAYS
+    rays: dict = field(default_factory=dict)
+
+    def walk(self):
+        for root in self.samples:
+            yield from root.walk()
+
+    def to_json(self) -> dict:
+        return {"pixel": list(self.pixel), "color": self.color,
+                "samples": [s.to_json() for s in self.samples],
+                "truncated": self.truncated, "rays": self.rays}
+
+
+def trace_pixel(scene: Scene, i: int, j: int, max_rays: int | None = None) -> PixelTree:
+    """Trace pixel (i, j) — column i, row j from the top — and return its ray tree."""
+    width, height = scene.image.width, scene.image.height
+    if not (0 <= i < width and 0 <= j < height):
+        raise ValueError(f"pixel ({i}, {j}) is outside the {width}x{height} image "
+                         f"(columns 0..{width - 1}, rows 0..{height - 1})")
+    spp = scene.render.samples_per_pixel
+    kwargs = {} if max_rays is None else {"max_rays": max_rays}
+    rgb, nodes, shadows, truncated, counts = record_pixel(pack(scene), i, j, spp, **kwargs)
+    rays = [_ray(scene, row, shadows) for row in nodes]
+    roots = []
+    for ray, row in zip(rays, nodes):
+        parent = int(row[L.N_PARENT])
+        (rays[parent].children if parent >= 0 else roots).append(ray)
+    for root in roots:
+        _evaluate(root, scene.render.background)
+    return PixelTree(pixel=(i, j), color=[float(x) for x in rgb / spp], samples=roots,
+                     truncated=truncated, rays=dict(zip(L.KIND_NAMES, (int(c) for c in counts))))
+
+
+def _ray(scene: Scene, row: np.ndarray, shadows: np.ndarray) -> Ray:
+    hit = None
+    if row[L.N_HIT]:
+        k = int(row[L.N_OBJECT])
+        obj = scene.objects[k]
+        hit = Hit(t=float(row[L.N_T]), point=_v(row, L.N_POINT), normal=_v(row, L.N_NORMAL),
+                  object=k, object_name=obj.label(k), entering=bool(row[L.N_ENTERING]),
+                  material=obj.material, surface_color=_v(row, L.N_OD),
+                  ambient=_v(row, L.N_AMBIENT), kr=float(row[L.N_KR]), kt=float(row[L.N_KT]))
+    first, count = int(row[L.N_SHADOW_FIRST]), int(row[L.N_SHADOW_COUNT])
+    return Ray(
+        kind=L.KIND_NAMES[int(row[L.N_KIND])], depth=int(row[L.N_DEPTH]),
+        weight=float(row[L.N_WEIGHT]), origin=_v(row, L.N_ORIGIN),
+        direction=_v(row, L.N_DIRECTION), hit=hit, local=_v(row, L.N_LOCAL),
+        shadow=[_shadow(s) for s in shadows[first:first + count]], children=[],
+        tir=bool(row[L.N_TIR]), stop=L.STOP_NAMES[int(row[L.N_STOP])], sample=int(row[L.N_SAMPLE]),
+    )
+
+
+def _shadow(row: np.ndarray) -> ShadowRay:
+    s = float(row[L.S_TRANSMITTANCE])
+    blocked = s < 1.0 and row[L.S_BLOCKER] >= 0
+    return ShadowRay(
+        light=int(row[L.S_LIGHT]), direction=_v(row, L.S_DIRECTION), transmittance=s,
+        blocked_by=int(row[L.S_BLOCKER]) if blocked else None,
+        blocked_t=float(row[L.S_BLOCK_T]) if blocked else None,
+        distance=float(row[L.S_DISTANCE]), n_dot_l=float(row[L.S_N_DOT_L]),
+        r_dot_v=float(row[L.S_R_DOT_V]), diffuse=_v(row, L.S_DIFFUSE),
+        specular=_v(row, L.S_SPECULAR),
+    )
+
+
+def _evaluate(ray: Ray, background) -> list[float]:
+    """I(P) = I_local + kr·I(P_r) + kt·I(P_t) on the recorded tree (slide 27)."""
+    if ray.hit is None:
+        ray.color = [float(x) for x in background]
+        return ray.color
+    color = np.array(ray.local)
+    for child in ray.children:
+        if child.kind == "transmitted":
+            k = ray.hit.kt
+        else:
+            k = ray.hit.kr + ray.hit.kt if child.tir else ray.hit.kr
+        color = color + k * np.array(_evaluate(child, background))
+    ray.color = [float(x) for x in color]
+    return ray.color
+
+
+def format_tree(tree: PixelTree, scene: Scene, digits: int = 4) -> str:
+    """The tree as indented text, one ray a few lines, as ``raytree inspect`` prints it."""
+    def vec(v):
+        return "(" + ", ".join(f"{x:.{digits}g}" for x in v) + ")"
+
+    lights = scene.lights
+    lines = [f"pixel ({tree.pixel[0]}, {tree.pixel[1]})  colour {vec(tree.color)}  "
+             f"{len(tree.samples)} sample(s), {sum(tree.rays.values())} rays "
+             + ", ".join(f"{n} {k}" for k, n in tree.rays.items() if n)]
+    if tree.truncated:
+        lines.append("  (recording stopped at the ray cap; the colour above is still exact)")
+
+    def emit(ray: Ray, indent: str):
+        head = f"{indent}{ray.kind}{' (TIR)' if ray.tir else ''}  depth {ray.depth}  weight {ray.weight:.{digits}g}"
+        lines.append(head + f"  from {vec(ray.origin)} along {vec(ray.direction)}")
+        pad = indent + "  "
+        if ray.hit is None:
+            lines.append(f"{pad}misses everything: background {vec(ray.color)}")
+            return
+        h = ray.hit
+        side = "entering" if h.entering else "leaving"
+        lines.append(f"{pad}hits {h.object_name} (object {h.object}) at t = {h.t:.{digits}g}, "
+                     f"point {vec(h.point)}, normal {vec(h.normal)}, {side}")
+        lines.append(f"{pad}ambient ka·Ia·Od = {vec(h.ambient)}   (Od = {vec(h.surface_color)})")
+        for s in ray.shadow:
+            name = f"L{s.light}"
+            if s.transmittance == 1.0:
+                state = "lit"
+            elif s.blocked_by is not None:
+                state = f"blocked by {scene.objects[s.blocked_by].label(s.blocked_by)} at t = {s.blocked_t:.{digits}g}"
+            else:
+                state = "shadowed"
+            lines.append(f"{pad}shadow ray to {name} at {vec(lights[s.light].position)}: S = {s.transmittance:.{digits}g} ({state}); "
+                         f"N·L = {s.n_dot_l:.{digits}g}, R·V = {s.r_dot_v:.{digits}g}, diffuse {vec(s.diffuse)}, specular {vec(s.specular)}")
+        lines.append(f"{pad}local {vec(ray.local)}   kr = {h.kr:g}, kt = {h.kt:g}")
+        for child in ray.children:
+            emit(child, pad)
+        if ray.stop:
+            reason = {"depth": "max_depth reached", "contribution": "weight below min_contribution"}[ray.stop]
+            lines.append(f"{pad}(no further rays: {reason})")
+        lines.append(f"{pad}colour I = {vec(ray.color)}")
+
+    for root in tree.samples:
+        if len(tree.samples) > 1:
+            lines.append(f"sample {root.sample}")
+        emit(root, "  " if len(tree.samples) > 1 else "")
+    return "\n".join(lines)

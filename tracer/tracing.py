@@ -1,0 +1,171 @@
+"""Drive the compiled kernel: whole images, any set of pixels and samples, one pixel's tree.
+
+The kernel (:mod:`tracer.kernel`) is imported on first use, so ``import tracer``
+stays light. Its first compile on a machine takes seconds (then it is cached on
+disk); that is announced on stderr instead of passing in silence.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tracer import layout as L
+from tracer.pack import Packed, pack
+from tracer.scene import Scene
+
+#: Rows of ray tree kept per pixel before recording stops (and says so).
+MAX_RECORDED_RAYS = 20_000
+
+
+@dataclass
+class RayCounts:
+    """Rays traced, by kind (slide 17)."""
+
+    primary: int = 0
+    reflected: int = 0
+    transmitted: int = 0
+    shadow: int = 0
+
+    @property
+    def total(self) -> int:
+        return self.primary + self.reflected + self.transmitted + self.shadow
+
+    def add(self, counts: np.ndarray) -> None:
+        p, r, t, s = (int(x) for x in counts)
+        self.primary += p
+        self.reflected += r
+        self.transmitted += t
+        self.shadow += s
+
+    def as_dict(self) -> dict:
+        return {"primary": self.primary, "reflected": self.reflected,
+                "transmitted": self.transmitted, "shadow": self.shadow, "total": self.total}
+
+
+@dataclass
+class RenderResult:
+    image: np.ndarray                 # (height, width, 3) float64, linear, unclamped
+    rays: RayCounts = field(default_factory=RayCounts)
+    seconds: float = 0.0              # tracing only, compile excluded
+
+    @property
+    def rays_per_second(self) -> float:
+        return self.rays.total / self.seconds if self.seconds > 0 else 0.0
+
+    def stats(self) -> dict:
+        return {"rays": self.rays.as_dict(), "seconds": round(self.seconds, 6),
+                "rays_per_second": round(self.rays_per_second, 1)}
+
+
+_kernel = None
+_compiled: set[str] = set()
+
+
+def kernel():
+    """The compiled kernel module (imports numba on first use)."""
+    global _kernel
+    if _kernel is None:
+        from tracer.kernel import trace  # noqa: PLC0415 -- numba only when tracing
+        _kernel = trace
+    return _kernel
+
+
+def _announce_compile(what: str, run, stream=None):
+    """Run ``run()`` (a first call that compiles); say so if it takes long."""
+    if what in _compiled:
+        return run()
+    stream = stream if stream is not None else sys.stderr
+    start = time.perf_counter()
+    timer = threading.Timer(0.5, lambda: print(
+        f"raytree: compiling the {what} kernel (first run on this machine; cached afterwards)...",
+        file=stream, flush=True))
+    timer.start()
+    try:
+        result = run()
+    finally:
+        timer.cancel()
+    elapsed = time.perf_counter() - start
+    if elapsed > 0.5:
+        print(f"raytree: compiled the {what} kernel in {elapsed:.1f} s", file=stream, flush=True)
+    _compiled.add(what)
+    return result
+
+
+def chunk_count() -> int:
+    import numba  # noqa: PLC0415
+    return 32 * numba.get_num_threads()
+
+
+def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sums of samples s0..s1−1 for each (i, j) row of ``pixels``; and rays by kind.
+
+    The building block of whole images and of progressive passes (any pixel set,
+    any sample range). Releases the GIL while it runs.
+    """
+    k = kernel()
+    pixels = np.ascontiguousarray(pixels, dtype=np.int64).reshape(-1, 2)
+    out = np.zeros((len(pixels), 3))
+    chunks = chunk_count()
+    stacks = k.stack_for(int(packed.ip[L.IP_MAX_DEPTH]), chunks)
+    counts = np.zeros((chunks, 7), np.int64)  # rays by kind (4), then the unused recording counters
+    if "image" not in _compiled:
+        _announce_compile("image", lambda: k.render_pixels(packed, pixels[:0], 0, 0, out[:0], stacks, counts))
+    k.render_pixels(packed, pixels, s0, s1, out, stacks, counts)
+    return out, counts[:, :4].sum(axis=0)
+
+
+def all_pixels(width: int, height: int) -> np.ndarray:
+    """Every (i, j) of the image, row by row."""
+    j, i = np.mgrid[0:height, 0:width]
+    return np.stack([i.ravel(), j.ravel()], axis=1)
+
+
+def render(scene: Scene, progress=None, offset_scale: float = L.OFFSET_SCALE) -> RenderResult:
+    """Trace the whole image: I for every pixel, averaged over its samples (slides 11–31).
+
+    ``progress(done, total)`` is called after each band of rows, if given.
+    Returns linear float64 values, shape (height, width, 3), never clamped.
+    """
+    width, height = scene.image.width, scene.image.height
+    spp = scene.render.samples_per_pixel
+    packed = pack(scene, offset_scale)
+    render_pixels(packed, np.zeros((0, 2), np.int64), 0, 0)  # compile (or load) before the clock starts
+    sums = np.zeros((height, width, 3))
+    counts = RayCounts()
+    band = height if progress is None else max(1, height // 20)
+    start = time.perf_counter()
+    for j0 in range(0, height, band):
+        j1 = min(height, j0 + band)
+        pixels = all_pixels(width, j1 - j0)
+        pixels[:, 1] += j0
+        out, c = render_pixels(packed, pixels, 0, spp)
+        sums[j0:j1] = out.reshape(j1 - j0, width, 3)
+        counts.add(c)
+        if progress is not None:
+            progress(j1, height)
+    seconds = time.perf_counter() - start
+    return RenderResult(image=sums / spp, rays=counts, seconds=seconds)
+
+
+def render_image(scene: Scene) -> np.ndarray:
+    """Just the image of :func:`render`."""
+    return render(scene).image
+
+
+def record_pixel(packed: Packed, i: int, j: int, spp: int, max_rays: int = MAX_RECORDED_RAYS):
+    """Trace pixel (i, j) with recording on: (colour sum, node rows, shadow rows, truncated, counts)."""
+    k = kernel()
+    nodes = np.zeros((max_rays, L.NODE_FIELDS))
+    shadows = np.zeros((max_rays, L.SHADOW_FIELDS))
+    rc = np.zeros(3, np.int64)
+    counts = np.zeros(4, np.int64)
+    stack = k.stack_for(int(packed.ip[L.IP_MAX_DEPTH]))
+    rgb = _announce_compile("ray-tree", lambda: k.trace_pixel(
+        packed, i, j, 0, spp, stack, nodes, shadows, rc, True, counts))
+    return (np.array(rgb), nodes[:rc[L.RC_NODES]].copy(), shadows[:rc[L.RC_SHADOWS]].copy(),
+            bool(rc[L.RC_TRUNCATED]), counts)
