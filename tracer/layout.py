@@ -45,7 +45,10 @@ INT_FIELDS = 7
 
 #: Default self-intersection offset: a secondary ray starts this far off the
 #: surface, times (max|P| + max|O| + t) of its hit, so it scales with the scene.
-OFFSET_SCALE = 1e-9
+#: A float64 hit point is good to a few ulps (~1e-16) of those magnitudes; 1e-11
+#: leaves a margin of ~1e5 ulps (enough under transforms of condition number
+#: ~1e3) while moving secondary rays by an invisible 1e-11 of the scene's size.
+OFFSET_SCALE = 1e-11
 
 # Ray kinds (also the columns of the ray counts).
 PRIMARY, REFLECTED, TRANSMITTED, SHADOW = range(4)

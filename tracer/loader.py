@@ -12,7 +12,6 @@ Legal but surprising scenes load with ``Scene.warnings`` filled in.
 
 from __future__ import annotations
 
-import difflib
 import math
 import tomllib
 from pathlib import Path
@@ -137,8 +136,26 @@ def _show(x) -> str:
 
 
 def _did_you_mean(word: str, valid) -> str:
-    close = difflib.get_close_matches(word, list(valid), n=1, cutoff=0.5)
-    return f" (did you mean '{close[0]}'?)" if close else ""
+    """The nearest valid names by edit distance (a swap of two letters counts as one
+    edit, and an anagram wins a tie: "vnp" → "vpn", not "vrp")."""
+    if not isinstance(word, str) or not valid:
+        return ""
+    scored = sorted((_edits(word, v), sorted(word) != sorted(v), v) for v in valid)
+    best = scored[0]
+    if best[0] > max(1, len(word) // 3 + 1):
+        return ""
+    return f" (did you mean '{best[2]}'?)"
+
+
+def _edits(a: str, b: str) -> int:
+    """Damerau–Levenshtein distance (optimal string alignment)."""
+    d = [[i + j if i * j == 0 else 0 for j in range(len(b) + 1)] for i in range(len(a) + 1)]
+    for i in range(1, len(a) + 1):
+        for j in range(1, len(b) + 1):
+            d[i][j] = min(d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] != b[j - 1]))
+            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
+                d[i][j] = min(d[i][j], d[i - 2][j - 2] + 1)
+    return d[len(a)][len(b)]
 
 
 def load_scene(path: str | Path | None = None) -> Scene:

@@ -73,20 +73,27 @@ class Ray:
     sample: int = 0
 
     def walk(self):
-        """This ray and all below it, depth first."""
-        yield self
-        for child in self.children:
-            yield from child.walk()
+        """This ray and all below it, depth first (iteratively: trees can be deep)."""
+        stack = [self]
+        while stack:
+            ray = stack.pop()
+            yield ray
+            stack.extend(reversed(ray.children))
 
     def to_json(self) -> dict:
-        return {
-            "kind": self.kind, "depth": self.depth, "weight": self.weight,
-            "origin": self.origin, "direction": self.direction,
-            "hit": dict(self.hit.__dict__) if self.hit else None,
-            "local": self.local, "shadow": [s.to_json() for s in self.shadow],
-            "children": [c.to_json() for c in self.children],
-            "tir": self.tir, "stop": self.stop, "color": self.color,
-        }
+        """The ray-tree JSON of shared/spec/cli.md, built bottom-up without recursion."""
+        rays = list(self.walk())
+        built: dict[int, dict] = {}
+        for ray in reversed(rays):
+            built[id(ray)] = {
+                "kind": ray.kind, "depth": ray.depth, "weight": ray.weight,
+                "origin": ray.origin, "direction": ray.direction,
+                "hit": dict(ray.hit.__dict__) if ray.hit else None,
+                "local": ray.local, "shadow": [s.to_json() for s in ray.shadow],
+                "children": [built.pop(id(c)) for c in ray.children],
+                "tir": ray.tir, "stop": ray.stop, "color": ray.color,
+            }
+        return built[id(self)]
 
 
 @dataclass
@@ -121,8 +128,7 @@ def trace_pixel(scene: Scene, i: int, j: int, max_rays: int | None = None) -> Pi
     for ray, row in zip(rays, nodes):
         parent = int(row[L.N_PARENT])
         (rays[parent].children if parent >= 0 else roots).append(ray)
-    for root in roots:
-        _evaluate(root, scene.render.background)
+    _evaluate(rays, scene.render.background)
     return PixelTree(pixel=(i, j), color=[float(x) for x in rgb / spp], samples=roots,
                      truncated=truncated, rays=dict(zip(L.KIND_NAMES, (int(c) for c in counts))))
 
@@ -159,20 +165,24 @@ def _shadow(row: np.ndarray) -> ShadowRay:
     )
 
 
-def _evaluate(ray: Ray, background) -> list[float]:
-    """I(P) = I_local + kr·I(P_r) + kt·I(P_t) on the recorded tree (slide 27)."""
-    if ray.hit is None:
-        ray.color = [float(x) for x in background]
-        return ray.color
-    color = np.array(ray.local)
-    for child in ray.children:
-        if child.kind == "transmitted":
-            k = ray.hit.kt
-        else:
-            k = ray.hit.kr + ray.hit.kt if child.tir else ray.hit.kr
-        color = color + k * np.array(_evaluate(child, background))
-    ray.color = [float(x) for x in color]
-    return ray.color
+def _evaluate(rays: list[Ray], background) -> None:
+    """I(P) = I_local + kr·I(P_r) + kt·I(P_t) on the recorded tree (slide 27).
+
+    ``rays`` is in recording (depth-first) order, so every child comes after its
+    parent: walking it backwards evaluates children first, with no recursion.
+    """
+    for ray in reversed(rays):
+        if ray.hit is None:
+            ray.color = [float(x) for x in background]
+            continue
+        color = np.array(ray.local)
+        for child in ray.children:
+            if child.kind == "transmitted":
+                k = ray.hit.kt
+            else:
+                k = ray.hit.kr + ray.hit.kt if child.tir else ray.hit.kr
+            color = color + k * np.array(child.color)
+        ray.color = [float(x) for x in color]
 
 
 def format_tree(tree: PixelTree, scene: Scene, digits: int = 4) -> str:
@@ -187,9 +197,9 @@ def format_tree(tree: PixelTree, scene: Scene, digits: int = 4) -> str:
     if tree.truncated:
         lines.append("  (recording stopped at the ray cap; the colour above is still exact)")
 
-    def emit(ray: Ray, indent: str):
-        head = f"{indent}{ray.kind}{' (TIR)' if ray.tir else ''}  depth {ray.depth}  weight {ray.weight:.{digits}g}"
-        lines.append(head + f"  from {vec(ray.origin)} along {vec(ray.direction)}")
+    def head(ray: Ray, indent: str):
+        lines.append(f"{indent}{ray.kind}{' (TIR)' if ray.tir else ''}  depth {ray.depth}  "
+                     f"weight {ray.weight:.{digits}g}  from {vec(ray.origin)} along {vec(ray.direction)}")
         pad = indent + "  "
         if ray.hit is None:
             lines.append(f"{pad}misses everything: background {vec(ray.color)}")
@@ -200,22 +210,36 @@ def format_tree(tree: PixelTree, scene: Scene, digits: int = 4) -> str:
                      f"point {vec(h.point)}, normal {vec(h.normal)}, {side}")
         lines.append(f"{pad}ambient ka·Ia·Od = {vec(h.ambient)}   (Od = {vec(h.surface_color)})")
         for s in ray.shadow:
-            name = f"L{s.light}"
             if s.transmittance == 1.0:
                 state = "lit"
             elif s.blocked_by is not None:
                 state = f"blocked by {scene.objects[s.blocked_by].label(s.blocked_by)} at t = {s.blocked_t:.{digits}g}"
             else:
                 state = "shadowed"
-            lines.append(f"{pad}shadow ray to {name} at {vec(lights[s.light].position)}: S = {s.transmittance:.{digits}g} ({state}); "
-                         f"N·L = {s.n_dot_l:.{digits}g}, R·V = {s.r_dot_v:.{digits}g}, diffuse {vec(s.diffuse)}, specular {vec(s.specular)}")
+            lines.append(f"{pad}shadow ray to L{s.light} at {vec(lights[s.light].position)}: "
+                         f"S = {s.transmittance:.{digits}g} ({state}); N·L = {s.n_dot_l:.{digits}g}, "
+                         f"R·V = {s.r_dot_v:.{digits}g}, diffuse {vec(s.diffuse)}, specular {vec(s.specular)}")
         lines.append(f"{pad}local {vec(ray.local)}   kr = {h.kr:g}, kt = {h.kt:g}")
-        for child in ray.children:
-            emit(child, pad)
+
+    def tail(ray: Ray, indent: str):
+        if ray.hit is None:
+            return
+        pad = indent + "  "
         if ray.stop:
             reason = {"depth": "max_depth reached", "contribution": "weight below min_contribution"}[ray.stop]
             lines.append(f"{pad}(no further rays: {reason})")
         lines.append(f"{pad}colour I = {vec(ray.color)}")
+
+    def emit(root: Ray, indent: str):
+        stack = [(root, indent, False)]          # (ray, indent, children done?)
+        while stack:
+            ray, ind, done = stack.pop()
+            if done:
+                tail(ray, ind)
+                continue
+            head(ray, ind)
+            stack.append((ray, ind, True))
+            stack.extend((child, ind + "  ", False) for child in reversed(ray.children))
 
     for root in tree.samples:
         if len(tree.samples) > 1:
