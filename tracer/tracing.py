@@ -121,8 +121,9 @@ def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int) -> tuple
 
 def all_pixels(width: int, height: int) -> np.ndarray:
     """Every (i, j) of the image, row by row."""
-    j, i = np.mgrid[0:height, 0:width]
-    return np.stack([i.ravel(), j.ravel()], axis=1)
+    pixels = np.empty((width * height, 2), np.int64)
+    pixels[:, 1], pixels[:, 0] = np.divmod(np.arange(width * height), width)
+    return pixels
 
 
 def render(scene: Scene, progress=None, offset_scale: float = L.OFFSET_SCALE) -> RenderResult:

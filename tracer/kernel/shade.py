@@ -6,7 +6,7 @@ self-intersection rule (shared/spec/model.md §8).
 
 import math
 
-from tracer.kernel.shapes import crossings
+from tracer.kernel.shapes import cannot_rehit, crossings
 from tracer.kernel.vec import inline, dot, jit, madd, max_abs, mul, norm, put3, row3, sub, unit
 from tracer.layout import (
     FP_AMBIENT, FP_OFFSET, L_INTENSITY, L_POSITION, M_CHECKER, M_CHECKER_SIZE, M_COLOR,
@@ -69,18 +69,38 @@ def surface_color(P, k, p, n_out, eps):
         return row3(m, M_COLOR)
     q = madd(p, n_out, -eps)
     s = m[M_CHECKER_SIZE]
-    parity = (math.floor(q[0] / s) + math.floor(q[1] / s) + math.floor(q[2] / s)) % 2.0
-    return row3(m, M_COLOR2) if parity == 1.0 else row3(m, M_COLOR)
+    cells = int(math.floor(q[0] / s)) + int(math.floor(q[1] / s)) + int(math.floor(q[2] / s))
+    return row3(m, M_COLOR2) if cells & 1 else row3(m, M_COLOR)
+
+
+@jit
+def phong_power(x, n):
+    """x^n for the specular term, x ≥ 0. A whole n (the usual case) is computed by
+    repeated squaring, several times faster than pow() and as accurate."""
+    if x == 0.0:
+        return 1.0 if n == 0.0 else 0.0
+    if n != math.floor(n) or n > 4096.0:
+        return x ** n
+    result, base, k = 1.0, x, int(n)
+    while k > 0:
+        if k & 1:
+            result *= base
+        base *= base
+        k >>= 1
+    return result
 
 
 @inline
-def shadow_transmittance(P, o, d, t_light, early_exit):
+def shadow_transmittance(P, o, d, t_light, early_exit, skip):
     """Sₗ: the product of kt over every surface the shadow ray crosses before the light.
 
     Returns (S, first blocker or −1, its t). Shadow rays are not refracted.
+    Object ``skip`` is the one the ray leaves and cannot meet again.
     """
     s, blocker, t_block = 1.0, -1, math.inf
     for k in range(P.obj_i.shape[0]):
+        if k == skip:
+            continue
         count, first = crossings(P, k, o, d, t_light)
         if count > 0:
             s *= P.mat[k, M_KT] ** count
@@ -114,11 +134,12 @@ def local_light(P, k, p, N, V, n_out, eps, node, shadows, rc, record, counts):
         if n_dot_l <= 0.0:
             continue
         origin = spawn(p, n_out, L, eps)
-        t_light = norm(sub(row3(P.lights[light], L_POSITION), origin))
+        t_light = distance   # from the offset origin it is longer by at most eps: no surface fits there
         counts[3] += 1
-        s, blocker, t_block = shadow_transmittance(P, origin, L, t_light, not record)
+        s, blocker, t_block = shadow_transmittance(P, origin, L, t_light, not record,
+                                                   cannot_rehit(P, k, L, n_out))
         r_dot_v = max(dot(madd(mul(N, 2.0 * n_dot_l), L, -1.0), V), 0.0)
-        spec = ks * r_dot_v ** shininess
+        spec = ks * phong_power(r_dot_v, shininess) if ks > 0.0 else 0.0
         il = row3(P.lights[light], L_INTENSITY)
         diffuse = (kd * od[0] * n_dot_l, kd * od[1] * n_dot_l, kd * od[2] * n_dot_l)
         specular = (spec * os_[0], spec * os_[1], spec * os_[2])

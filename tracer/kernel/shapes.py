@@ -12,7 +12,7 @@ import numpy as np
 
 from tracer.kernel.vec import inline, affine, cross, dot, jit, linear, madd, mul, row3, sub, unit
 from tracer.layout import (
-    BOX, MESH, O_KIND, O_TRANSFORMED, O_TRI_COUNT, O_TRI_START, PLANE, SPHERE,
+    BOX, MESH, O_KIND, O_TRANSFORMED, O_TRI_COUNT, O_TRI_START, PLANE, SPHERE, TRIANGLE,
 )
 
 INF = np.inf
@@ -20,15 +20,20 @@ INF = np.inf
 
 @jit
 def sphere_roots(center, radius, o, d):
-    """Both roots of |o + t·d − c|² = r², stable (Ray Tracing Gems ch. 7).
+    """The roots of |o + t·d − c|² = r² that can be positive, stable (Ray Tracing Gems ch. 7).
 
     With f = o − c, a = d·d, b' = f·d and l = f − (b'/a)d the discriminant is
     a(r² − |l|²), free of the cancellation in b'² − a(f·f − r²); then
-    q = −(b' + sign(b')√disc), roots (f·f − r²)/q and q/a. Misses give (inf, inf).
+    q = −(b' + sign(b')√disc), roots (f·f − r²)/q and q/a. A ray that starts
+    outside (f·f > r²) and moves away (b' > 0) has two negative roots and is
+    rejected before the square root. Misses give (inf, inf).
     """
     f = sub(o, center)
-    a = dot(d, d)
     b = dot(f, d)
+    c = dot(f, f) - radius * radius
+    if c > 0.0 and b > 0.0:
+        return INF, INF
+    a = dot(d, d)
     l = madd(f, d, -b / a)
     disc = a * (radius * radius - dot(l, l))
     if disc < 0.0:
@@ -36,7 +41,7 @@ def sphere_roots(center, radius, o, d):
     q = -(b + math.copysign(math.sqrt(disc), b))
     if q == 0.0:
         return INF, INF
-    t0 = (dot(f, f) - radius * radius) / q
+    t0 = c / q
     t1 = q / a
     return (t0, t1) if t0 <= t1 else (t1, t0)
 
@@ -203,6 +208,23 @@ def crossings(P, k, o, d, t_max):
                 count += 1
                 first = min(first, t)
     return count, first
+
+
+@inline
+def cannot_rehit(P, k, direction, n_out):
+    """k if a ray leaving object k's surface along ``direction`` cannot meet k again, else −1.
+
+    Exact geometry, not a tolerance: a plane or a lone triangle is met at most
+    once, and a convex solid (sphere, box) is never met again by a ray going
+    outwards. A mesh may be met again. Such rays skip the object altogether,
+    which also saves the test.
+    """
+    kind = P.obj_i[k, O_KIND]
+    if kind == PLANE or kind == TRIANGLE:
+        return k
+    if (kind == SPHERE or kind == BOX) and dot(direction, n_out) > 0.0:
+        return k
+    return -1
 
 
 @inline

@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from tracer.kernel.shade import local_light, offset_size, reflect, refract, spawn
-from tracer.kernel.shapes import first_hit, surface
+from tracer.kernel.shapes import cannot_rehit, first_hit, surface
 from tracer.kernel.vec import inline, OPTIONS, dot, jit, madd, mul, put3, row3, unit
 from tracer.layout import (
     FP_AMBIENT, FP_BACKGROUND, FP_DU, FP_DV, FP_EYE_VCS, FP_EYE_WORLD, FP_MIN_CONTRIBUTION, FP_N, FP_U,
@@ -28,9 +28,10 @@ from tracer.layout import (
     REFLECTED, STOP_CONTRIBUTION, STOP_DEPTH, STOP_MISS, TRANSMITTED,
 )
 
-# Stack rows: origin (0..2), direction (3..5), weight, depth, kind, parent node, tir.
-_WEIGHT, _DEPTH, _KIND, _PARENT, _TIR = 6, 7, 8, 9, 10
-_STACK_FIELDS = 11
+# Stack rows: origin (0..2), direction (3..5), weight, depth, kind, parent node, tir,
+# and the object the ray cannot hit (the one it leaves, see shapes.cannot_rehit).
+_WEIGHT, _DEPTH, _KIND, _PARENT, _TIR, _SKIP = 6, 7, 8, 9, 10, 11
+_STACK_FIELDS = 12
 
 
 def stack_for(max_depth: int, chunks: int = 0) -> np.ndarray:
@@ -41,11 +42,12 @@ def stack_for(max_depth: int, chunks: int = 0) -> np.ndarray:
 
 
 @inline
-def _push(stack, top, o, d, weight, depth, kind, parent, tir):
+def _push(stack, top, o, d, weight, depth, kind, parent, tir, skip):
     row = stack[top]
     put3(row, 0, o)
     put3(row, 3, d)
     row[_WEIGHT], row[_DEPTH], row[_KIND], row[_PARENT], row[_TIR] = weight, depth, kind, parent, tir
+    row[_SKIP] = skip
     return top + 1
 
 
@@ -84,17 +86,17 @@ def trace_ray(P, o, d, stack, nodes, shadows, rc, record, counts, sample):
     """
     bg = row3(P.fp, FP_BACKGROUND)
     r, g, b = 0.0, 0.0, 0.0
-    top = _push(stack, 0, o, d, 1.0, 0, PRIMARY, -1, 0)
+    top = _push(stack, 0, o, d, 1.0, 0, PRIMARY, -1, 0, -1)
     while top > 0:
         top -= 1
         ray = stack[top]
         o, d = row3(ray, 0), row3(ray, 3)
-        w, depth, kind = ray[_WEIGHT], int(ray[_DEPTH]), int(ray[_KIND])
+        w, depth, kind, skip = ray[_WEIGHT], int(ray[_DEPTH]), int(ray[_KIND]), int(ray[_SKIP])
         counts[kind] += 1
         node = -1
         if record:
             node = _new_node(nodes, rc, o, d, w, depth, kind, int(ray[_PARENT]), ray[_TIR], sample)
-        t, k, part = _nearest(P, o, d)
+        t, k, part = _nearest(P, o, d, skip)
         if k < 0:
             r, g, b = r + w * bg[0], g + w * bg[1], b + w * bg[2]
             if node >= 0:
@@ -120,7 +122,7 @@ def trace_ray(P, o, d, stack, nodes, shadows, rc, record, counts, sample):
                 why = _child_stop(P, depth + 1, w * kt)
                 if why == 0:
                     top = _push(stack, top, spawn(p, n_out, T, eps), T, w * kt, depth + 1,
-                                TRANSMITTED, node, 0)
+                                TRANSMITTED, node, 0, cannot_rehit(P, k, T, n_out))
                 stop = why
         k_reflect = kr + kt if tir else kr
         if k_reflect > 0.0:
@@ -128,7 +130,7 @@ def trace_ray(P, o, d, stack, nodes, shadows, rc, record, counts, sample):
             why = _child_stop(P, depth + 1, w * k_reflect)
             if why == 0:
                 top = _push(stack, top, spawn(p, n_out, R, eps), R, w * k_reflect, depth + 1,
-                            REFLECTED, node, 1 if tir else 0)
+                            REFLECTED, node, 1 if tir else 0, cannot_rehit(P, k, R, n_out))
             if stop == 0:
                 stop = why
         if node >= 0:
@@ -147,10 +149,12 @@ def trace_ray(P, o, d, stack, nodes, shadows, rc, record, counts, sample):
 
 
 @inline
-def _nearest(P, o, d):
-    """The closest hit over all objects (slide 14); ties go to the earlier object."""
+def _nearest(P, o, d, skip):
+    """The closest hit over all objects but ``skip`` (slide 14); ties go to the earlier object."""
     best_t, best_k, best_part = math.inf, -1, -1
     for k in range(P.obj_i.shape[0]):
+        if k == skip:
+            continue
         t, part = first_hit(P, k, o, d, best_t)
         if t < best_t:
             best_t, best_k, best_part = t, k, part
@@ -205,20 +209,26 @@ def trace_pixel(P, i, j, s0, s1, stack, nodes, shadows, rc, record, counts):
     return r, g, b
 
 
+#: Pixels in a run: neighbours follow similar paths, which the branch predictor likes.
+_RUN = 64
+
+
 @njit(parallel=True, **OPTIONS)
 def render_pixels(P, pixels, s0, s1, out, stacks, counts):
     """Trace samples s0..s1−1 of each (i, j) in ``pixels`` into ``out`` (sums).
 
-    The pixels are dealt out round-robin over ``len(stacks)`` chunks, so each
-    thread gets sky and objects alike; chunk c uses ``stacks[c]`` and adds its
-    rays by kind to ``counts[c]``. Nothing is allocated here (see vec.OPTIONS).
+    The pixels go in runs of _RUN neighbours, dealt out round-robin over
+    ``len(stacks)`` chunks, so each thread gets sky and objects alike; chunk c
+    uses ``stacks[c]`` and adds its rays by kind to ``counts[c]``. Nothing is
+    allocated here (see vec.OPTIONS).
     """
     chunks = stacks.shape[0]
     n = pixels.shape[0]
     nodes = stacks[0, :0, :0]
     for c in prange(chunks):
         rc = counts[c, 4:]
-        for idx in range(c, n, chunks):
-            rgb = trace_pixel(P, pixels[idx, 0], pixels[idx, 1], s0, s1, stacks[c], nodes, nodes,
-                              rc, False, counts[c])
-            out[idx, 0], out[idx, 1], out[idx, 2] = rgb[0], rgb[1], rgb[2]
+        for start in range(c * _RUN, n, chunks * _RUN):
+            for idx in range(start, min(start + _RUN, n)):
+                rgb = trace_pixel(P, pixels[idx, 0], pixels[idx, 1], s0, s1, stacks[c], nodes, nodes,
+                                  rc, False, counts[c])
+                out[idx, 0], out[idx, 1], out[idx, 2] = rgb[0], rgb[1], rgb[2]

@@ -10,7 +10,10 @@ def _compiled_without_refcounts():
     so numba's runtime (NRT) can be left out: with it, each call of a helper
     that takes an array bumps that array's reference count atomically on the way
     in and out, which made a 7 ns helper cost 175 ns. ``_nrt`` is a private numba
-    flag; if a numba release refuses it, the kernel still works, only slower."""
+    flag; if a numba release refuses it, the kernel still works, only slower.
+
+    No fastmath, not even FMA contraction: the watertight triangle test needs a
+    shared edge's function computed the same way for both of its triangles."""
     options = dict(cache=True, nogil=True, error_model="numpy")
     try:
         njit(_nrt=False, nogil=True)(lambda: 0)()
