@@ -1,0 +1,103 @@
+"""The command line of spec/cli.md: render (PNG, .npy, --stats, overrides) and inspect."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import tracer
+
+SMALL = ["--width", "40", "--height", "30"]
+
+
+def raytree(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "tracer.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd)
+
+
+def test_render_npy_holds_the_linear_values_and_png_the_clamped_ones(tmp_path, whitted):
+    run = raytree("render", "-o", tmp_path / "w.npy", *SMALL, "--depth", "3")
+    assert run.returncode == 0, run.stderr
+    values = np.load(tmp_path / "w.npy")
+    expected = tracer.render(whitted.with_settings(width=40, height=30, max_depth=3)).image
+    assert values.dtype == np.float64 and values.shape == (30, 40, 3)
+    np.testing.assert_array_equal(values, expected)
+    assert raytree("render", tracer.DEFAULT_SCENE, "-o", tmp_path / "w.png", *SMALL, "--depth", "3").returncode == 0
+    png = np.asarray(Image.open(tmp_path / "w.png"))
+    np.testing.assert_array_equal(png, np.rint(255 * np.clip(expected, 0, 1)).astype(np.uint8))
+
+
+def test_stats_is_one_json_line_on_stderr(tmp_path):
+    run = raytree("render", "-o", tmp_path / "w.png", *SMALL, "--stats")
+    lines = [line for line in run.stderr.splitlines() if line.startswith("{")]
+    assert len(lines) == 1
+    stats = json.loads(lines[0])
+    rays = stats["rays"]
+    assert rays["primary"] == 40 * 30 and rays["shadow"] > 0 and rays["reflected"] > 0 and rays["transmitted"] > 0
+    assert rays["total"] == rays["primary"] + rays["reflected"] + rays["transmitted"] + rays["shadow"]
+    assert stats["seconds"] > 0 and stats["rays_per_second"] == pytest.approx(rays["total"] / stats["seconds"], rel=0.01)
+
+
+def test_overrides_win_over_the_scene(tmp_path):
+    run = raytree("render", "-o", tmp_path / "w.npy", "--width", "17", "--height", "9", "--spp", "4",
+                  "--stats", "--min-contribution", "0.5")
+    assert run.returncode == 0, run.stderr
+    assert np.load(tmp_path / "w.npy").shape == (9, 17, 3)
+    stats = json.loads(run.stderr.strip().splitlines()[-1])
+    assert stats["rays"]["primary"] == 17 * 9 * 4 and stats["samples_per_pixel"] == 4
+
+
+def test_inspect_json_matches_the_rendered_pixel(tmp_path, whitted):
+    run = raytree("inspect", "--pixel", 100, 150, "--json")
+    assert run.returncode == 0, run.stderr
+    tree = json.loads(run.stdout)
+    assert tree["pixel"] == [100, 150]
+    image = tracer.render(whitted).image
+    np.testing.assert_allclose(tree["color"], image[150, 100], atol=1e-9)
+
+
+def test_inspect_text_reads_like_the_ray_tree_slide():
+    run = raytree("inspect", "--pixel", 100, 150)
+    assert run.returncode == 0, run.stderr
+    text = run.stdout
+    for piece in ("pixel (100, 150)", "primary  depth 0", "hits glass ball (object 2)", "shadow ray to L0",
+                  "  reflected  depth 1", "  transmitted  depth 1", "colour I ="):
+        assert piece in text
+
+
+@pytest.mark.parametrize("args, message", [
+    (["render", "-o", "x.jpg"], "output must end in .png or .npy"),
+    (["render", "-o", "no/such/dir/x.png"], "does not exist"),
+    (["render", "-o", "x.png", "--spp", "2"], "samples_per_pixel"),
+    (["render", "-o", "x.png", "--width", "1"], "width"),
+    (["render", "-o", "x.png", "--width", "abc"], "invalid int value"),
+    (["inspect", "--pixel", "320", "0"], "outside the 320x240 image"),
+    (["inspect"], "--pixel"),
+    (["render", "missing.toml", "-o", "x.png"], "missing.toml: no such scene file"),
+    (["frobnicate"], "invalid choice"),
+])
+def test_bad_arguments_exit_2_with_one_line(tmp_path, args, message):
+    run = raytree(*args, cwd=tmp_path)
+    assert run.returncode == 2
+    assert message in run.stderr and run.stderr.count("\n") == 1 and "Traceback" not in run.stderr
+
+
+def test_deep_trees_print_as_json():
+    """A ray trapped in a glass ball for 1500 bounces still prints (json nests per level)."""
+    scene = tracer.parse_scene({
+        "camera": {"window": [-1, 1, -1, 1], "eye": [0, 0, -0.9]}, "image": {"width": 3, "height": 3},
+        "render": {"max_depth": 1500}, "material": {"g": {"ka": 0, "kd": 0, "ks": 0, "kt": 1, "ior": 1.5}},
+        "object": [{"shape": "sphere", "radius": 1, "material": "g"}]})
+    assert len(list(tracer.trace_pixel(scene, 2, 0).walk())) == 1501
+
+
+def test_import_tracer_loads_no_gl_window_gui_or_vtk_and_no_numba():
+    code = ("import sys, tracer; tracer.load_scene(); "
+            "print(' '.join(m for m in ('numba', 'moderngl', 'glfw', 'imgui_bundle', 'pyvista', 'vtk', 'OpenGL') "
+            "if m in sys.modules))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == ""
