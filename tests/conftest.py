@@ -1,6 +1,9 @@
 """Shared helpers: scenes written inline as the dicts a TOML file parses to."""
 
 import copy
+import os
+import shutil
+import subprocess
 
 import numpy as np
 import pytest
@@ -28,3 +31,28 @@ AXIS_CAMERA = {
                "window": [-1, 1, -1, 1], "eye": [0, 0, -2]},
     "image": {"width": 3, "height": 3},
 }
+
+
+@pytest.fixture
+def xvfb_display():
+    """Start Xvfb on a display it picks itself (-displayfd: race-free); always stop it."""
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb not installed (apt-get install -y xvfb xdotool)")
+    read_fd, write_fd = os.pipe()
+    proc = subprocess.Popen(["Xvfb", "-displayfd", str(write_fd), "-screen", "0", "1280x720x24",
+                             "-nolisten", "tcp"], pass_fds=(write_fd,),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(write_fd)
+    try:
+        with os.fdopen(read_fd) as pipe:  # Xvfb writes the number once it accepts clients
+            number = pipe.readline().strip()
+        if not number:
+            pytest.skip(f"Xvfb did not start (exit code {proc.poll()})")
+        yield f":{number}"
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()

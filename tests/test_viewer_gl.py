@@ -159,31 +159,6 @@ def test_button_click_through_io_events_offscreen():
 # --- a real GLFW window under Xvfb ----------------------------------------------------------
 
 
-@pytest.fixture
-def xvfb_display():
-    """Start Xvfb on a display it picks itself (-displayfd: race-free); always stop it."""
-    if shutil.which("Xvfb") is None:
-        pytest.skip("Xvfb not installed (apt-get install -y xvfb xdotool)")
-    read_fd, write_fd = os.pipe()
-    proc = subprocess.Popen(["Xvfb", "-displayfd", str(write_fd), "-screen", "0", "1280x720x24",
-                             "-nolisten", "tcp"], pass_fds=(write_fd,),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write_fd)
-    try:
-        with os.fdopen(read_fd) as pipe:  # Xvfb writes the number once it accepts clients
-            number = pipe.readline().strip()
-        if not number:
-            pytest.skip(f"Xvfb did not start (exit code {proc.poll()})")
-        yield f":{number}"
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-
-
 def run_demo(display, *args):
     env = dict(os.environ, DISPLAY=display)
     env.pop("WAYLAND_DISPLAY", None)

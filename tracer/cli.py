@@ -168,4 +168,8 @@ def _main_job() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run as `python -m tracer.cli`: use the importable module's main, so the error
+    # classes the viewer raises (tracer.cli.UsageError) are the ones caught here.
+    from tracer.cli import main as _main
+
+    sys.exit(_main())

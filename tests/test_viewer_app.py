@@ -1,0 +1,117 @@
+"""The whole viewer frame: offscreen through EGL (`raytree snapshot`) and in a real GLFW
+window under Xvfb, with a pixel clicked and its ray tree drawn."""
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("moderngl")
+import tracer  # noqa: E402
+from viewer.app import layout_for  # noqa: E402
+from viewer.cli import take_snapshot  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+PRIMARY = np.array([0x56, 0xB4, 0xE9])      # the dark theme's primary-ray colour
+
+
+def colour_count(rgb, rect, colour, tolerance=12):
+    x, y, w, h = (int(v) for v in rect)
+    block = rgb[y:y + h, x:x + w].astype(int)
+    return int((np.abs(block - colour).max(axis=2) <= tolerance).sum())
+
+
+@pytest.fixture(scope="module")
+def snapshots(tmp_path_factory):
+    try:
+        import moderngl
+        ctx = moderngl.create_standalone_context(backend="egl")
+        renderer = ctx.info["GL_RENDERER"]
+        ctx.release()
+    except Exception as error:  # noqa: BLE001
+        pytest.skip(f"no EGL context: {error}")
+    if "llvmpipe" not in renderer:
+        pytest.skip(f"pixel checks are pinned to Mesa llvmpipe, got {renderer!r}")
+    out = tmp_path_factory.mktemp("snap")
+    scene = tracer.load_scene()
+    plain, _ = take_snapshot(scene, out / "plain.png", (1600, 900))
+    picked, viewer = take_snapshot(scene, out / "picked.png", (1600, 900), pixel=(100, 150))
+    return plain, picked, viewer
+
+
+def test_the_snapshot_draws_the_scene_the_frame_and_the_filled_image(snapshots):
+    plain, _, _ = snapshots
+    assert plain.shape == (900, 1600, 3)
+    lay = layout_for(1600, 900)
+    image_pane = lay.image
+    # The traced image fills the image pane: sky blue and the red checker squares are there.
+    sky = (np.array([0.35, 0.6, 0.95]) * 255).round()
+    assert colour_count(plain, image_pane, sky, 3) > 10_000
+    assert colour_count(plain, image_pane, (230, 26, 26), 40) > 5_000
+    # The 3D pane shows the checkered floor (as the GL preview draws it).
+    assert colour_count(plain, lay.scene, (230, 26, 26), 60) > 2_000
+
+
+def test_a_selected_pixel_draws_its_ray_tree_in_3d(snapshots):
+    plain, picked, viewer = snapshots
+    lay = layout_for(1600, 900)
+    assert viewer.tree is not None and viewer.pixel == (100, 150)
+    before = colour_count(plain, lay.scene, PRIMARY)
+    after = colour_count(picked, lay.scene, PRIMARY)
+    assert after > before + 50, (before, after)           # the primary ray is drawn
+    # ... and the tree diagram has its nodes, where it was empty before.
+    assert colour_count(picked, lay.diagram, PRIMARY) > colour_count(plain, lay.diagram, PRIMARY) + 20
+
+
+def test_snapshot_command_writes_a_png(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "tracer.cli", "snapshot", str(tracer.DEFAULT_SCENE), "-o",
+                          str(tmp_path), "--size", "800x450", "--pixel", "5", "6"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    from PIL import Image
+    assert Image.open(tmp_path / "whitted.png").size == (800, 450)
+    bad = subprocess.run([sys.executable, "-m", "tracer.cli", "snapshot", str(tracer.DEFAULT_SCENE), "-o",
+                          str(tmp_path), "--pixel", "999", "0"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "outside the 320x240 image" in bad.stderr
+
+
+def test_view_without_a_display_says_so():
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    run = subprocess.run([sys.executable, "-m", "tracer.cli", "view"], capture_output=True, text=True, env=env)
+    assert run.returncode == 2 and "no display" in run.stderr and "Traceback" not in run.stderr
+
+
+def test_the_window_opens_and_a_click_shows_the_ray_tree(xvfb_display, tmp_path):
+    """`raytree view` in a real GLFW window: xdotool clicks the image; the tree appears."""
+    if shutil.which("xdotool") is None:
+        pytest.skip("xdotool not installed (apt-get install -y xdotool)")
+    from PIL import Image
+
+    env = dict(os.environ, DISPLAY=xvfb_display)
+    shot = tmp_path / "window.png"
+    proc = subprocess.Popen([sys.executable, "-m", "tracer.cli", "view", "--size", "1280x720",
+                             "--seconds", "12", "--screenshot", str(shot)],
+                            cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        found = subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "raytree"],
+                               env=env, capture_output=True, text=True, timeout=60)
+        assert found.returncode == 0, found.stderr
+        window = found.stdout.split()[0]
+        x, y, w, h = layout_for(1280, 720).image
+        time.sleep(1.0)
+        subprocess.run(["xdotool", "mousemove", "--window", window, str(int(x + w / 2)), str(int(y + h / 2)),
+                        "click", "1"], env=env, check=True)
+        _, stderr = proc.communicate(timeout=180)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, stderr
+    rgb = np.asarray(Image.open(shot).convert("RGB"))
+    assert rgb.shape == (720, 1280, 3)
+    lay = layout_for(1280, 720)
+    assert colour_count(rgb, lay.image, (np.array([0.35, 0.6, 0.95]) * 255).round(), 3) > 5_000
+    assert colour_count(rgb, lay.diagram, PRIMARY) > 20, "no ray tree after the click"
