@@ -24,7 +24,7 @@ from viewer import panels
 from viewer.geometry import scene_extent
 from viewer.gl.scene_renderer import SceneRenderer
 from viewer.lines import LineSet
-from viewer.orbit import OrbitCamera, fov_for_window
+from viewer.orbit import OrbitCamera, view_from_eye
 from viewer.overlay import frame_lines, lights_and_eye, numbered, tree_lines
 from viewer.picking import fit_image, pane_to_pixel, pixel_to_pane, step_pixel
 from viewer.progressive import ProgressiveRenderer
@@ -166,10 +166,7 @@ class Viewer:
 
     def view_from_eye(self) -> None:
         """Put the observer at the lecture's eye, looking through the window's centre."""
-        cam = self.scene.camera
-        fov = fov_for_window(cam.window, cam.eye[2])
-        centre = cam.to_wcs([(cam.window[0] + cam.window[1]) / 2, (cam.window[2] + cam.window[3]) / 2, 0.0])
-        self.orbit.look_from(cam.eye_world, centre, cam.v, fov)
+        self.orbit = view_from_eye(self.scene.camera)
 
     def close(self) -> None:
         self.progressive.close()

@@ -1,0 +1,277 @@
+"""The 3D pane drawn offscreen (viewer/gl/scene_renderer.py): pinned to Mesa llvmpipe via EGL.
+
+Pixels are checked where the geometry says they must be: points are projected
+with ``viewer.orbit.project`` and the colour read there. The scene preview, the
+traced image on the view window (orientation: row 0 at wt, column 0 at wl),
+solid and dashed lines, RayTree's see-through pass, a 10 000-segment tree in one
+draw call, and a viewport that leaves the rest of the framebuffer alone.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import time
+
+import numpy as np
+import pytest
+
+moderngl = pytest.importorskip("moderngl")
+pytest.importorskip("imgui_bundle")
+
+import tracer  # noqa: E402
+from viewer.geometry import scene_extent  # noqa: E402
+from viewer.gl.context import Offscreen  # noqa: E402
+from viewer.gl.scene_renderer import SEE_THROUGH_ALPHA, SceneRenderer  # noqa: E402
+from viewer.lines import DASHED, DOTTED, SOLID, LineSet  # noqa: E402
+from viewer.orbit import OrbitCamera, project, view_from_eye  # noqa: E402
+
+SIZE = (480, 360)
+BACKGROUND = (0.1, 0.2, 0.3, 1.0)
+BG = np.round(np.array(BACKGROUND[:3]) * 255)
+
+
+@pytest.fixture(scope="module")
+def target():
+    """The one place these tests make a GL context: EGL llvmpipe, error-free before and after."""
+    try:
+        target = Offscreen(SIZE)
+    except Exception as exc:  # no EGL / no libEGL: nothing to test on this machine
+        pytest.skip(f"no EGL context: {exc}")
+    try:
+        renderer = target.ctx.info["GL_RENDERER"]
+        if "llvmpipe" not in renderer:
+            pytest.skip(f"pixel checks are pinned to Mesa llvmpipe, got {renderer!r}")
+        assert target.ctx.error == "GL_NO_ERROR"
+        yield target
+        assert target.ctx.error == "GL_NO_ERROR"
+    finally:
+        target.close()
+
+
+@contextlib.contextmanager
+def scene_renderer(target):
+    renderer = SceneRenderer(target.ctx)
+    try:
+        yield renderer
+    finally:
+        renderer.release()
+    assert target.ctx.error == "GL_NO_ERROR"
+
+
+def draw(target, renderer, orbit, viewport=(0, 0, *SIZE)):
+    """Render the full frame (or a GL viewport); returns (rgb top row first, top-left rect, view, proj)."""
+    target.fbo.use()
+    view, proj = orbit.view_matrix(), orbit.projection_matrix(viewport[2] / viewport[3])
+    renderer.draw(viewport, view, proj, BACKGROUND)
+    assert target.ctx.error == "GL_NO_ERROR"
+    x, y, w, h = viewport
+    return target.read_rgb().astype(int), (x, SIZE[1] - y - h, w, h), view, proj
+
+
+def pixels_at(rgb, points, view, proj, rect):
+    screen, _, visible = project(points, view, proj, rect)
+    assert visible.all()
+    cols, rows = screen[:, 0].astype(int), screen[:, 1].astype(int)
+    return rgb[rows, cols]
+
+
+def one_sphere_scene():
+    return tracer.parse_scene({
+        "camera": {"vrp": [0, 0, 0], "vpn": [0, 0, 1], "up": [0, 1, 0], "eye": [0, 0, -5]},
+        "light": [{"position": [0, 5, 5]}],
+        "material": {"red": {"color": [0.9, 0.1, 0.1]}},
+        "object": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": "red"}],
+    }, "one_sphere.toml")
+
+
+def front_orbit():
+    """On +z looking at the origin: world x is screen right."""
+    return OrbitCamera((0.0, 0.0, 0.0), 6.0, 0.0, 0.0)
+
+
+def test_default_scene_preview(target):
+    scene = tracer.load_scene()
+    with scene_renderer(target) as renderer:
+        renderer.set_scene(scene)
+        orbit = OrbitCamera((0, 0, 0), 1.0, 200.0, 55.0)
+        orbit.fit(*scene_extent(scene), aspect=SIZE[0] / SIZE[1])
+        orbit.zoom(4)
+        rgb, rect, view, proj = draw(target, renderer, orbit)
+    np.testing.assert_array_equal(rgb[2, 2], BG)                  # sky above the scene
+    # The floor's top (y = 0) at cell centres, away from the balls: the tracer's checker rule.
+    s = 0.75
+    cells = [(i, k) for i in (-6, -5, 4, 5) for k in (0, 1, 10, 11)]
+    points = [((i + 0.5) * s, 0.0, (k + 0.5) * s) for i, k in cells]
+    colours = pixels_at(rgb, points, view, proj, rect)
+    for (i, k), (r, g, b) in zip(cells, colours):
+        if (i - 1 + k) % 2:                                       # ⌊y/s⌋ = −1 just inside the top
+            assert r > 150 and g > 120 and b < 90, ("yellow", i, k, (r, g, b))
+        else:
+            assert r > 150 and g < 80 and b < 80, ("red", i, k, (r, g, b))
+    # The mirror ball: grey, a little blue (0.7, 0.7, 0.75), not the background.
+    r, g, b = pixels_at(rgb, [(-0.9, 2.2, 4.2)], view, proj, rect)[0]
+    assert abs(r - g) < 25 and b >= g - 5 and r > 60, (r, g, b)
+    # The glass ball (kt = 0.7) is translucent: drawn (it changes the pixels) but the floor's
+    # red and yellow cells still show through it.
+    glass = next(o for o in scene.objects if o.name == "glass ball")
+    with scene_renderer(target) as renderer:
+        renderer.set_scene(dataclasses.replace(scene, objects=tuple(o for o in scene.objects if o is not glass)))
+        bare, *_ = draw(target, renderer, orbit)
+    centre = np.array(glass.shape.center)
+    right, up = view[0, :3].astype(float), view[1, :3].astype(float)
+    disk = [centre + 0.6 * glass.shape.radius * (a * right + b * up)
+            for a in np.linspace(-1, 1, 7) for b in np.linspace(-1, 1, 7) if a * a + b * b <= 1]
+    under, through = pixels_at(bare, disk, view, proj, rect), pixels_at(rgb, disk, view, proj, rect)
+    yellow, red = under[:, 1] > 120, under[:, 1] < 80
+    assert yellow.any() and red.any() and (through != under).any()
+    assert through[yellow, 1].mean() > through[red, 1].mean() + 30
+
+
+def test_window_image_in_place_and_orientation(target):
+    scene = tracer.load_scene()
+    cam = scene.camera
+    image = np.zeros((60, 80, 3), np.uint8)
+    image[:30, :40] = (255, 0, 255)   # top-left: magenta
+    image[:30, 40:] = (0, 255, 0)     # top-right: green
+    image[30:, :40] = (0, 0, 255)     # bottom-left: blue
+    image[30:, 40:] = (255, 255, 255)
+    wl, wr, wb, wt = cam.window
+    quarter = {(255, 0, 255): (0.25, 0.25), (0, 255, 0): (0.75, 0.25), (0, 0, 255): (0.25, 0.75),
+               (255, 255, 255): (0.75, 0.75)}                     # (across from wl, down from wt)
+    points = cam.to_wcs([[wl + a * (wr - wl), wt - d * (wt - wb), 0.0] for a, d in quarter.values()])
+    with scene_renderer(target) as renderer:
+        renderer.set_scene(dataclasses.replace(scene, objects=()))
+        renderer.set_window_image(image, cam.window_corners_world())
+        for orbit in (view_from_eye(cam), OrbitCamera(cam.vrp, 9.0, 150.0, 20.0)):
+            rgb, rect, view, proj = draw(target, renderer, orbit)
+            np.testing.assert_array_equal(pixels_at(rgb, points, view, proj, rect), list(quarter))
+        # Seen from the eye with the window's aspect, the window fills the view.
+        rgb, rect, view, proj = draw(target, renderer, view_from_eye(cam), viewport=(0, 0, 320, 240))
+        np.testing.assert_array_equal(rgb[-240 + 3, 3], (255, 0, 255))
+        np.testing.assert_array_equal(rgb[-4, 316], (255, 255, 255))
+        # ... pixel for pixel: seen from the eye, screen pixel (i, j) shows image pixel (i, j).
+        noise = np.random.default_rng(1).integers(0, 256, (240, 320, 3)).astype(np.uint8)
+        renderer.set_window_image(noise, cam.window_corners_world())
+        rgb, *_ = draw(target, renderer, view_from_eye(cam), viewport=(0, 0, 320, 240))
+        np.testing.assert_array_equal(rgb[-240:, :320], noise)
+        # A float image (NaN: not traced yet) is updated in place and NaN shows through.
+        floats = np.full((60, 80, 3), np.nan)
+        floats[:, :40] = (1.0, 0.5, 0.0)
+        renderer.set_window_image(floats, cam.window_corners_world())
+        rgb, *_ = draw(target, renderer, view_from_eye(cam), viewport=(0, 0, 320, 240))
+        np.testing.assert_array_equal(rgb[-120, 80], (255, 128, 0))
+        np.testing.assert_array_equal(rgb[-120, 240], BG)
+
+
+def test_line_in_its_colour_inside_the_viewport_only(target):
+    viewport = (40, 30, 320, 240)                                 # GL pixels, bottom-left origin
+    with scene_renderer(target) as renderer:
+        renderer.set_lines("axes", LineSet.of([[-1.0, 0.0, 0.0]], [[1.0, 0.0, 0.0]], (0, 1, 0, 1), "x", SOLID, 4.0))
+        target.fbo.use()
+        target.fbo.clear(1.0, 0.0, 0.0, 1.0)
+        rgb, rect, view, proj = draw(target, renderer, front_orbit(), viewport)
+    np.testing.assert_array_equal(pixels_at(rgb, [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0]], view, proj, rect),
+                                  [(0, 255, 0)] * 2)
+    col, row = project([[0.0, 0.0, 0.0]], view, proj, rect)[0][0].astype(int)
+    np.testing.assert_array_equal(rgb[row - 4, col], BG)          # 4 px wide: nothing 4 px above
+    np.testing.assert_array_equal(rgb[row + 3, col], BG)
+    np.testing.assert_array_equal(rgb[5, 5], (255, 0, 0))         # outside the viewport: untouched
+    np.testing.assert_array_equal(rgb[-5, -5], (255, 0, 0))
+    np.testing.assert_array_equal(rgb[SIZE[1] - 30 - 2, 42], BG)  # just inside its corner: cleared
+
+
+def test_line_from_behind_the_observer_is_clipped_not_lost(target):
+    with scene_renderer(target) as renderer:                      # the observer's eye is at z = 6
+        renderer.set_lines("ray", LineSet.of([[0.5, 0.3, 30.0]], [[0.5, 0.3, 0.0]], (1, 0, 1, 1), "r", SOLID, 4.0))
+        rgb, rect, view, proj = draw(target, renderer, front_orbit())
+    np.testing.assert_array_equal(pixels_at(rgb, [[0.5, 0.3, 0.0], [0.5, 0.3, 4.0]], view, proj, rect),
+                                  [(255, 0, 255)] * 2)
+
+
+@pytest.mark.parametrize("dash", [DASHED, DOTTED])
+def test_dashes_leave_gaps(target, dash):
+    with scene_renderer(target) as renderer:
+        samples = {}
+        for pattern in (SOLID, dash):
+            renderer.set_lines("ray", LineSet.of([[-2.0, 0.0, 0.0]], [[2.0, 0.0, 0.0]], (1, 1, 0, 1), "r", pattern, 3.0))
+            rgb, rect, view, proj = draw(target, renderer, front_orbit())
+            xs = np.linspace(-1.5, 1.5, 200)
+            samples[pattern] = pixels_at(rgb, np.c_[xs, 0 * xs, 0 * xs], view, proj, rect)
+    on = lambda px: np.all(px == (255, 255, 0), axis=1)          # noqa: E731
+    off = lambda px: np.all(px == BG, axis=1)                    # noqa: E731
+    assert on(samples[SOLID]).all()
+    assert on(samples[dash]).sum() > 20 and off(samples[dash]).sum() > 20
+
+
+@pytest.mark.parametrize("see_through", [False, True])
+def test_see_through_lines_show_dimmed_behind_objects(target, see_through):
+    line = LineSet.of([[-3.0, 0.0, -2.0]], [[3.0, 0.0, -2.0]], (0, 0, 1, 1), "shadow", SOLID, 5.0)
+    behind, clear = [[0.0, 0.0, -2.0]], [[2.5, 0.0, -2.0]]
+    with scene_renderer(target) as renderer:
+        renderer.set_scene(one_sphere_scene())
+        rgb0, rect, view, proj = draw(target, renderer, front_orbit())
+        renderer.set_lines("rays", line, see_through=see_through)
+        rgb, *_ = draw(target, renderer, front_orbit())
+    sphere = pixels_at(rgb0, behind, view, proj, rect)[0]
+    seen = pixels_at(rgb, behind, view, proj, rect)[0]
+    np.testing.assert_array_equal(pixels_at(rgb, clear, view, proj, rect)[0], (0, 0, 255))
+    if not see_through:
+        np.testing.assert_array_equal(seen, sphere)               # hidden by the sphere
+    else:
+        expected = (1 - SEE_THROUGH_ALPHA) * sphere + SEE_THROUGH_ALPHA * np.array([0, 0, 255])
+        np.testing.assert_allclose(seen, expected, atol=2)        # dimmer: 0.3 over the sphere
+
+
+def test_ten_thousand_segments_in_one_draw_call(target, monkeypatch):
+    rng = np.random.default_rng(7)
+    n = 10_000
+    starts = rng.uniform(-2, 2, (n, 3))
+    lines = LineSet(starts, starts + rng.normal(0, 0.5, (n, 3)), rng.uniform(0.2, 1, (n, 4)),
+                    rng.integers(0, 4, n).astype(np.int32), rng.uniform(1, 4, n), ["ray"] * n, [None] * n)
+    calls = []
+    render = moderngl.VertexArray.render
+    monkeypatch.setattr(moderngl.VertexArray, "render", lambda self, *a, **k: (calls.append(k), render(self, *a, **k)))
+    with scene_renderer(target) as renderer:
+        renderer.set_lines("tree", lines)
+        draw(target, renderer, front_orbit())                     # warm-up: shader compilation
+        calls.clear()
+        t0 = time.perf_counter()
+        rgb, *_ = draw(target, renderer, front_orbit())
+        target.ctx.finish()
+        elapsed = time.perf_counter() - t0
+    print(f"\n10,000 segments: {elapsed * 1000:.1f} ms per draw (llvmpipe, {SIZE[0]}x{SIZE[1]})")
+    assert len(calls) == 1 and calls[0]["instances"] == n
+    assert (np.abs(rgb - BG).sum(axis=2) > 0).mean() > 0.2      # the lines cover the frame
+
+
+def test_points_and_release(target):
+    with scene_renderer(target) as renderer:
+        renderer.set_points("lights", [[0.0, 0.0, 0.0], [1.0, 0.5, 0.0]], (1.0, 0.9, 0.3, 1.0), 14.0)
+        renderer.set_lines("frame", LineSet.of([[0, 0, 0]], [[0, 1, 0]], (1, 1, 1, 1), "v"))
+        renderer.set_lines("frame", None)                         # removes the layer
+        assert "frame" not in renderer.lines
+        rgb, rect, view, proj = draw(target, renderer, front_orbit())
+        np.testing.assert_array_equal(pixels_at(rgb, [[0.0, 0.0, 0.0], [1.0, 0.5, 0.0]], view, proj, rect),
+                                      [(255, 230, 76)] * 2)
+        col, row = project([[0.0, 0.0, 0.0]], view, proj, rect)[0][0].astype(int)
+        np.testing.assert_array_equal(rgb[row, col + 9], BG)       # round, 14 px across
+        renderer.set_scene(one_sphere_scene())
+        renderer.set_window_image(np.zeros((4, 4, 3), np.uint8), np.eye(4)[:, :3])
+        renderer.set_lines("frame", LineSet.of([[0, 0, 0]], [[0, 1, 0]], (1, 1, 1, 1), "v"), see_through=True)
+        owned = list(gl_objects(vars(renderer)))
+        assert len(owned) >= 14                                  # programs, corners, mesh, image, 2 layers
+    assert all(type(obj.mglo).__name__ == "InvalidObject" for obj in owned)   # all released
+    renderer.release()                                            # idempotent
+
+
+def gl_objects(value):
+    """Every moderngl object reachable through dicts and lists (the renderer's own state)."""
+    if isinstance(value, (moderngl.Buffer, moderngl.VertexArray, moderngl.Program, moderngl.Texture)):
+        yield value
+    elif isinstance(value, dict):
+        for item in value.values():
+            yield from gl_objects(item)
+    elif isinstance(value, list):
+        for item in value:
+            yield from gl_objects(item)

@@ -1,0 +1,345 @@
+"""The 3D pane: the scene as a GL preview, the traced image on the view window, lines, points.
+
+Not the ray tracer: objects are tessellated (``viewer.geometry``) and shaded with
+Blinn–Phong, H = (L + V)/|L + V|, I = 0.2 Od + h (N·V) Od + Σ 0.8 Iₗ (Od (N·L) + ks Os (N·H)ⁿ),
+from the scene's lights plus a headlight h at the observer (ka, kd are ignored: a
+preview shows every surface's colour, even a mirror's of kd = 0.07). Checker materials use
+the tracer's rule (``color2`` where ⌊x/s⌋ + ⌊y/s⌋ + ⌊z/s⌋ is odd, world
+coordinates, the point taken just inside the surface); glass (kt > 0) is drawn
+translucent, alpha = 1 − 0.8 kt, after everything else; mirrors (kr > 0) get a
+sky-coloured sheen.
+
+Lines (ray trees, the u, v, n frame, the window) and point markers are screen-space
+quads, one instance per segment: 10 000 segments are one draw call, widths are
+framebuffer pixels, dashes come from the distance along the segment in pixels. A
+``see_through`` layer is drawn as RayTree does: first without depth test at alpha
+0.3, then solid with depth test, so rays behind objects show dimmed.
+
+Matrices are numpy 4×4 in column-vector form (``viewer.orbit``). ``draw`` leaves
+blending on and depth test and culling off, as ``ImGuiRenderer`` expects.
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from tracer.scene import Scene
+from viewer.geometry import object_mesh, scene_extent
+from viewer.lines import LineSet
+
+MAX_LIGHTS = 8
+SEE_THROUGH_ALPHA = 0.3          # RayTree's first, depth-test-free pass
+HEADLIGHT = 0.3                  # intensity of the light at the observer's eye
+LINE_DEPTH_BIAS = 2e-4           # NDC z pulled towards the viewer: rays ending on a surface stay whole
+POINT = 4                        # the line shader's fifth pattern: a zero-length segment drawn as a disc
+
+MESH_VS = """#version 330
+uniform mat4 view; uniform mat4 proj;
+in vec3 in_position; in vec3 in_normal;
+out vec3 v_world; out vec3 v_normal;
+void main() { v_world = in_position; v_normal = in_normal; gl_Position = proj * view * vec4(in_position, 1.0); }
+"""
+MESH_FS = """#version 330
+uniform vec3 eye; uniform float headlight; uniform int n_lights;
+uniform vec3 light_pos[%d]; uniform vec3 light_rgb[%d];
+uniform vec3 color; uniform vec3 color2; uniform float checker_size;   // 0: no checker
+uniform vec3 spec_color; uniform float ks; uniform float shininess; uniform float kr; uniform float alpha;
+in vec3 v_world; in vec3 v_normal; out vec4 f_color;
+void main() {
+    vec3 n_out = normalize(v_normal);
+    vec3 od = color;
+    if (checker_size > 0.0) {                       // the tracer's solid checker, just inside
+        ivec3 c = ivec3(floor((v_world - n_out * 1e-3 * checker_size) / checker_size));
+        if (((c.x + c.y + c.z) & 1) != 0) od = color2;
+    }
+    vec3 V = normalize(eye - v_world);
+    vec3 N = dot(n_out, V) < 0.0 ? -n_out : n_out;   // two-sided: planes, triangles, insides
+    vec3 rgb = 0.2 * od + headlight * max(dot(N, V), 0.0) * od;
+    for (int k = 0; k < n_lights; ++k) {
+        vec3 L = normalize(light_pos[k] - v_world);
+        vec3 H = normalize(L + V);
+        float spec = dot(N, L) > 0.0 ? pow(max(dot(N, H), 0.0), shininess) : 0.0;
+        rgb += light_rgb[k] * (od * max(dot(N, L), 0.0) + max(ks, 0.6 * kr) * spec * spec_color);
+    }
+    vec3 R = reflect(-V, N);                        // a mirror's fake sky: brighter upwards
+    vec3 sky = mix(vec3(0.25, 0.25, 0.28), vec3(0.8, 0.88, 1.0), 0.5 + 0.5 * R.y);
+    f_color = vec4(mix(rgb, sky * (0.5 + 0.5 * od), 0.5 * kr), alpha);
+}
+""" % (MAX_LIGHTS, MAX_LIGHTS)
+IMAGE_VS = """#version 330
+uniform mat4 view; uniform mat4 proj;
+in vec3 in_position; in vec2 in_uv; out vec2 v_uv;
+void main() { v_uv = in_uv; gl_Position = proj * view * vec4(in_position, 1.0); }
+"""
+IMAGE_FS = """#version 330
+uniform sampler2D image; uniform float alpha;
+in vec2 v_uv; out vec4 f_color;
+void main() { vec4 t = texture(image, v_uv); if (t.a < 0.01) discard; f_color = vec4(t.rgb, t.a * alpha); }
+"""
+LINE_VS = """#version 330
+uniform mat4 view; uniform mat4 proj; uniform vec2 viewport_size; uniform float depth_bias;
+in vec2 in_corner;                                   // (0 start | 1 end, −1 | +1 side)
+in vec3 in_start; in vec3 in_end; in vec4 in_color; in float in_dash; in float in_width;
+out vec4 v_color; noperspective out vec2 v_pos; flat out float v_len; flat out float v_half; flat out int v_dash;
+void main() {
+    vec4 a = proj * view * vec4(in_start, 1.0), b = proj * view * vec4(in_end, 1.0);
+    float da = a.z + a.w, db = b.z + b.w;            // > 0 in front of the near plane
+    v_color = in_color; v_dash = int(in_dash + 0.5); v_half = 0.5 * in_width;
+    if (da < 0.0 && db < 0.0) { gl_Position = vec4(0.0, 0.0, 2.0, 1.0); v_len = 0.0; v_pos = vec2(0.0); return; }
+    if (da < 0.0) a = mix(a, b, da / (da - db));
+    if (db < 0.0) b = mix(b, a, db / (db - da));
+    vec2 sa = (a.xy / a.w * 0.5 + 0.5) * viewport_size, sb = (b.xy / b.w * 0.5 + 0.5) * viewport_size;
+    float len = length(sb - sa);
+    vec2 dir = len > 1e-4 ? (sb - sa) / len : vec2(1.0, 0.0), nrm = vec2(-dir.y, dir.x);
+    float reach = v_half + 1.0;                      // half width + 1 px of antialiasing
+    bool at_end = in_corner.x > 0.5;
+    vec4 p = at_end ? b : a;
+    vec2 s = (at_end ? sb + dir * reach : sa - dir * reach) + nrm * in_corner.y * reach;
+    gl_Position = vec4((s / viewport_size * 2.0 - 1.0) * p.w, p.z - depth_bias * p.w, p.w);
+    v_pos = vec2(at_end ? len + reach : -reach, in_corner.y * reach); v_len = len;
+}
+"""
+LINE_FS = """#version 330
+uniform float alpha_scale;
+in vec4 v_color; noperspective in vec2 v_pos; flat in float v_len; flat in float v_half; flat in int v_dash;
+out vec4 f_color;
+float dot_at(float s, float centre, float r) { return clamp(r + 0.5 - length(vec2(s - centre, v_pos.y)), 0.0, 1.0); }
+void main() {
+    float s = v_pos.x, u = max(2.0 * v_half, 1.5);   // u: the pattern unit, one line width
+    float cover = clamp(v_half + 0.5 - abs(v_pos.y), 0.0, 1.0)
+                * clamp(v_half + 0.5 - max(-s, s - v_len), 0.0, 1.0);   // sides and square caps
+    if (v_dash == 1) {                               // DASHED: 5u on, 3u off
+        cover *= mod(s, 8.0 * u) < 5.0 * u ? 1.0 : 0.0;
+    } else if (v_dash == 2) {                        // DOTTED: round dots every 3u
+        float p = max(3.0 * u, 5.0);
+        cover = dot_at(mod(s, p), 0.5 * p, v_half) * float(s > -v_half && s < v_len + v_half);
+    } else if (v_dash == 3) {                        // DASH_DOT: 5u dash, gap, a dot at 7u, gap
+        float m = mod(s, 9.0 * u);
+        cover *= m < 5.0 * u ? 1.0 : dot_at(m, 7.0 * u, v_half);
+    }
+    vec3 rgb = v_color.rgb;
+    if (v_dash == 4) {                               // POINT (start = end): a disc, darker rim
+        cover = dot_at(s, 0.0, v_half);
+        rgb = mix(rgb, 0.3 * rgb, smoothstep(v_half - 2.0, v_half - 1.0, length(v_pos)));
+    }
+    if (cover <= 0.0) discard;
+    f_color = vec4(rgb, v_color.a * cover * alpha_scale);
+}
+"""
+
+
+def _set(prog: moderngl.Program, **uniforms) -> None:
+    """Set the uniforms the compiler kept (unused ones are optimised away); arrays as f4 bytes."""
+    for name, value in uniforms.items():
+        if name in prog and isinstance(value, np.ndarray):
+            prog[name].write(np.ascontiguousarray(value, dtype="f4").tobytes())
+        elif name in prog:
+            prog[name].value = value
+
+
+def _matrix(m) -> np.ndarray:
+    return np.asarray(m, dtype="f4").T              # column-major, as GLSL reads a mat4
+
+
+def image_rgba8(image) -> np.ndarray:
+    """(H, W, 3|4) uint8 or float in [0, 1] (NaN = not traced yet) → (H, W, 4) uint8."""
+    image = np.asarray(image)
+    alpha = np.where(np.isnan(image).any(axis=2) if image.dtype.kind == "f" else False, 0, 255)
+    if image.dtype != np.uint8:
+        image = (np.clip(np.nan_to_num(image.astype(np.float64), nan=0.0), 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+    if image.shape[2] == 3:
+        image = np.dstack([image, np.broadcast_to(alpha, image.shape[:2]).astype(np.uint8)])
+    return np.ascontiguousarray(image)
+
+
+class SceneRenderer:
+    """Draws a scene preview, the view-window image, named line layers and point markers."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self.mesh_prog = ctx.program(vertex_shader=MESH_VS, fragment_shader=MESH_FS)
+        self.image_prog = ctx.program(vertex_shader=IMAGE_VS, fragment_shader=IMAGE_FS)
+        self.line_prog = ctx.program(vertex_shader=LINE_VS, fragment_shader=LINE_FS)
+        self.line_corners = ctx.buffer(np.array([0, -1, 0, 1, 1, -1, 1, 1], "f4").tobytes())
+        self.meshes: list[dict] = []          # one per object: vao, buffers, material uniforms
+        self.lights: list = []
+        self.window: dict | None = None       # texture, vbo, vao
+        self.lines: dict[str, dict] = {}      # name -> buffer, vao, count, see_through (points too)
+
+    # --- the scene -------------------------------------------------------------------
+
+    def set_scene(self, scene: Scene) -> None:
+        """Tessellate every object in world space; planes as squares around the scene."""
+        self._release_meshes()
+        center, radius = scene_extent(scene)
+        for obj in scene.objects:
+            positions, normals, indices = object_mesh(obj, 2.0 * radius, center)
+            m = scene.material_of(obj)
+            vbo = self.ctx.buffer(np.hstack([positions, normals]).astype("f4").tobytes())
+            ibo = self.ctx.buffer(indices.astype("u4").tobytes())
+            vao = self.ctx.vertex_array(self.mesh_prog, [(vbo, "3f 3f", "in_position", "in_normal")],
+                                        index_buffer=ibo, index_element_size=4)
+            uniforms = {"color": tuple(m.color), "spec_color": tuple(m.specular_color), "ks": m.ks,
+                        "shininess": max(m.shininess, 1.0), "kr": m.kr, "alpha": 1.0 - 0.8 * m.kt,
+                        "color2": tuple(m.checker.color2) if m.checker else (0.0, 0.0, 0.0),
+                        "checker_size": m.checker.size if m.checker else 0.0}
+            self.meshes.append({"vao": vao, "vbo": vbo, "ibo": ibo, "uniforms": uniforms,
+                                "translucent": m.kt > 0.0, "center": positions.mean(axis=0)})
+        self.lights = list(scene.lights[:MAX_LIGHTS])
+
+    def set_window_image(self, image, corners) -> None:
+        """Show ``image`` (row 0 = top = the wt side, column 0 = the wl side) on the window
+        with ``corners`` (wl,wb), (wr,wb), (wr,wt), (wl,wt) in world coordinates.
+
+        Pixel (i, j)'s ray crosses the window at u_i = wl + iΔu, Δu = (wr − wl)/(W − 1)
+        (slide 11), so texel centres are put on those points: the corner pixels show half.
+        """
+        rgba = image_rgba8(image)
+        h, w = rgba.shape[:2]
+        if self.window is None or self.window["texture"].size != (w, h):
+            self.clear_window_image()
+            texture = self.ctx.texture((w, h), 4, rgba.tobytes())   # numpy row 0 → t = 0
+            texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            texture.repeat_x = texture.repeat_y = False
+            vbo = self.ctx.buffer(reserve=4 * 5 * 4)
+            vao = self.ctx.vertex_array(self.image_prog, [(vbo, "3f 2f", "in_position", "in_uv")])
+            self.window = {"texture": texture, "vbo": vbo, "vao": vao}
+        else:
+            self.window["texture"].write(rgba.tobytes())
+        (s0, s1), (t_top, t_bottom) = (0.5 / w, 1.0 - 0.5 / w), (0.5 / h, 1.0 - 0.5 / h)
+        uv = np.array([[s0, t_bottom], [s1, t_bottom], [s1, t_top], [s0, t_top]])
+        vertices = np.hstack([np.asarray(corners, np.float64).reshape(4, 3), uv])[[0, 1, 3, 2]]
+        self.window["vbo"].write(vertices.astype("f4").tobytes())
+
+    def clear_window_image(self) -> None:
+        if self.window is not None:
+            self._release(self.window)
+            self.window = None
+
+    # --- lines and points --------------------------------------------------------------
+
+    def set_lines(self, name: str, lines: LineSet | None, see_through: bool = False) -> None:
+        """Upload a layer (replacing one of that name); None or an empty LineSet removes it."""
+        if lines is None or len(lines) == 0:
+            return self._upload(name, None, see_through)
+        self._upload(name, np.hstack([lines.starts, lines.ends, lines.colors, lines.dash[:, None],
+                                      np.asarray(lines.width, np.float64)[:, None]]), see_through)
+
+    def set_points(self, name: str, positions, colors, size_px: float = 10.0, see_through: bool = False) -> None:
+        """Round markers (lights, the eye) ``size_px`` pixels across, in the layer ``name``
+        (shared with :meth:`set_lines`); ``colors`` (N, 4) or one RGBA."""
+        p = np.asarray(positions, np.float64).reshape(-1, 3)
+        colors = np.broadcast_to(np.asarray(colors, np.float64).reshape(-1, 4), (len(p), 4))
+        column = np.ones((len(p), 1))
+        self._upload(name, np.hstack([p, p, colors, POINT * column, size_px * column]) if len(p) else None, see_through)
+
+    def _upload(self, name: str, rows: np.ndarray | None, see_through: bool) -> None:
+        """One instance per row: start 3, end 3, RGBA 4, pattern 1, width 1 (floats)."""
+        layer = self.lines.get(name)
+        if rows is None:
+            if layer is not None:
+                self._release(self.lines.pop(name))
+            return
+        data = rows.astype("f4").tobytes()
+        if layer is None or layer["buffer"].size < len(data):
+            if layer is not None:
+                self._release(layer)
+            buffer = self.ctx.buffer(data, dynamic=True)
+            vao = self.ctx.vertex_array(self.line_prog, [
+                (self.line_corners, "2f", "in_corner"),
+                (buffer, "3f 3f 4f 1f 1f/i", "in_start", "in_end", "in_color", "in_dash", "in_width")])
+            layer = self.lines[name] = {"buffer": buffer, "vao": vao}
+        else:
+            layer["buffer"].write(data)
+        layer.update(count=len(rows), see_through=see_through)
+
+    # --- drawing ---------------------------------------------------------------------
+
+    def draw(self, viewport, view, proj, background=(0.11, 0.11, 0.13, 1.0)) -> None:
+        """Draw into the bound framebuffer, only inside ``viewport`` = (x, y, w, h) in GL pixels
+        (bottom-left origin); ``background`` None keeps the colour there (depth is cleared)."""
+        ctx, fbo = self.ctx, self.ctx.fbo
+        saved = fbo.viewport, fbo.scissor
+        viewport = tuple(int(v) for v in viewport)
+        fbo.viewport = fbo.scissor = viewport
+        fbo.color_mask = (background is not None,) * 4
+        fbo.clear(*(background or (0, 0, 0, 0)), depth=1.0, viewport=viewport)
+        fbo.color_mask = (True,) * 4
+        view, proj = np.asarray(view, np.float64), np.asarray(proj, np.float64)
+        eye = -view[:3, :3].T @ view[:3, 3]
+        for prog in (self.mesh_prog, self.image_prog, self.line_prog):
+            _set(prog, view=_matrix(view), proj=_matrix(proj), viewport_size=(float(viewport[2]), float(viewport[3])))
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        ctx.enable_only(moderngl.DEPTH_TEST | moderngl.BLEND)
+        self._set_lights(eye)
+        for mesh in self.meshes:
+            if not mesh["translucent"]:
+                self._draw_mesh(mesh)
+        if self.window is not None:
+            self.window["texture"].use(0)
+            _set(self.image_prog, image=0, alpha=1.0)
+            self.window["vao"].render(moderngl.TRIANGLE_STRIP)
+        self._draw_overlays()
+        # Glass last, far to near, without writing depth: back faces, then front faces.
+        glass = sorted((m for m in self.meshes if m["translucent"]), key=lambda m: -np.linalg.norm(m["center"] - eye))
+        fbo.depth_mask = False
+        ctx.enable(moderngl.CULL_FACE)
+        for mesh in glass:
+            for cull in ("front", "back"):
+                ctx.cull_face = cull
+                self._draw_mesh(mesh)
+        ctx.cull_face = "back"
+        ctx.disable(moderngl.CULL_FACE | moderngl.DEPTH_TEST)
+        fbo.depth_mask = True
+        fbo.viewport, fbo.scissor = saved
+
+    def _set_lights(self, eye) -> None:
+        pos, rgb = np.zeros((MAX_LIGHTS, 3)), np.zeros((MAX_LIGHTS, 3))
+        for k, light in enumerate(self.lights):
+            pos[k], rgb[k] = light.position, np.asarray(light.intensity) * 0.8
+        _set(self.mesh_prog, light_pos=pos, light_rgb=rgb, n_lights=len(self.lights),
+             eye=tuple(float(x) for x in eye), headlight=HEADLIGHT)
+
+    def _draw_mesh(self, mesh: dict) -> None:
+        _set(self.mesh_prog, **mesh["uniforms"])
+        mesh["vao"].render(moderngl.TRIANGLES)
+
+    def _draw_overlays(self) -> None:
+        """Each layer: if see-through, once with no depth test at alpha 0.3; then solid."""
+        ctx, prog = self.ctx, self.line_prog
+        _set(prog, depth_bias=LINE_DEPTH_BIAS)
+        for layer in self.lines.values():
+            passes = [(False, SEE_THROUGH_ALPHA)] if layer["see_through"] else []
+            for depth_test, alpha in passes + [(True, 1.0)]:
+                (ctx.enable if depth_test else ctx.disable)(moderngl.DEPTH_TEST)
+                ctx.fbo.depth_mask = depth_test
+                _set(prog, alpha_scale=alpha)
+                layer["vao"].render(moderngl.TRIANGLE_STRIP, vertices=4, instances=layer["count"])
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.fbo.depth_mask = True
+
+    # --- teardown --------------------------------------------------------------------
+
+    @staticmethod
+    def _release(entry: dict) -> None:
+        for obj in entry.values():
+            if hasattr(obj, "release"):
+                obj.release()
+
+    def _release_meshes(self) -> None:
+        for mesh in self.meshes:
+            self._release(mesh)
+        self.meshes = []
+
+    def release(self) -> None:
+        """Free every GL object this renderer made; idempotent."""
+        if self.mesh_prog is not None:
+            self._release_meshes()
+            self.clear_window_image()
+            for entry in self.lines.values():
+                self._release(entry)
+            self.lines.clear()
+            for obj in (self.line_corners, self.mesh_prog, self.image_prog, self.line_prog):
+                obj.release()
+            self.mesh_prog = None
