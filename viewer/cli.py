@@ -61,6 +61,7 @@ def view(argv: list[str]) -> int:
     started = time.monotonic()
     try:
         while not window.should_close:
+            drawn = time.monotonic()
             result = window.draw_frame(viewer.frame)
             if result == "fullscreen":
                 window.toggle_fullscreen()
@@ -71,6 +72,8 @@ def view(argv: list[str]) -> int:
             window.present()
             if last:
                 break
+            # Pace the frames (input wakes the loop at once: see Viewer.frame_interval).
+            window.wait_events(viewer.frame_interval() - (time.monotonic() - drawn))
     finally:
         viewer.close()
         window.close()

@@ -207,6 +207,11 @@ class Window(GLTarget):
     def present(self) -> None:
         self._glfw.swap_buffers(self.window)
 
+    def wait_events(self, timeout: float) -> None:
+        """Sleep until input arrives or ``timeout`` seconds pass (the frame pacer's pause)."""
+        if timeout > 0:
+            self._glfw.wait_events_timeout(timeout)
+
     def toggle_fullscreen(self) -> None:
         """Switch between a window and the primary monitor's full screen (the "F" key)."""
         glfw = self._glfw

@@ -1,0 +1,112 @@
+"""Viewer timings (issue: the viewer), offscreen through EGL so it runs with no display.
+
+    .venv/bin/python benchmarks/bench_viewer.py [--runs 3]
+
+- frame time of the whole 1600x900 frame while the tracer works in the background;
+- after a change: time to the first complete coarse image, and to the full 1-sample
+  pass, at 640x480 on the default scene (the UI drawing frames meanwhile, and idle);
+- a click: tracing the pixel's tree and building its segments, then one frame;
+- 10,000 ray segments: upload and draw.
+Medians of several runs; the machine's other load is part of what is measured.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import time
+
+import numpy as np
+
+import tracer
+from viewer.app import Viewer
+from viewer.gl.context import Offscreen
+from viewer.lines import LineSet
+
+
+def frame_ms(target, viewer) -> float:
+    start = time.perf_counter()
+    target.draw_frame(viewer.frame)
+    target.ctx.finish()
+    return 1e3 * (time.perf_counter() - start)
+
+
+def until(predicate, target=None, viewer=None, timeout=30.0) -> float:
+    """Seconds until predicate() holds; with a target, frames are drawn meanwhile, paced
+    as `raytree view` paces them (Viewer.frame_interval)."""
+    start = time.perf_counter()
+    while not predicate():
+        if time.perf_counter() - start > timeout:
+            raise TimeoutError
+        if target is not None:
+            drawn = time.perf_counter()
+            target.draw_frame(viewer.frame)
+            target.ctx.finish()
+            time.sleep(max(0.0, viewer.frame_interval() - (time.perf_counter() - drawn)))
+        else:
+            time.sleep(0.001)
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--runs", type=int, default=3)
+    args = parser.parse_args()
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, python {platform.python_version()}")
+    scene = tracer.load_scene()
+    tracer.render(scene.with_settings(width=8, height=6))       # compile / load the kernel first
+
+    with Offscreen((1600, 900)) as target:
+        print(f"GL: {target.ctx.info['GL_RENDERER']}")
+        busy = scene.with_settings(width=640, height=480, samples_per_pixel=16)
+        viewer = Viewer(busy)
+        for _ in range(3):
+            target.draw_frame(viewer.frame)
+        times = []
+        start = time.perf_counter()
+        while time.perf_counter() - start < 4.0 and not viewer.progressive.progress.done:
+            times.append(frame_ms(target, viewer))
+        print(f"frame 1600x900 while tracing (640x480, 16 spp): median {statistics.median(times):.1f} ms, "
+              f"p95 {np.percentile(times, 95):.1f} ms over {len(times)} frames")
+
+        for label, drawing in (("UI drawing at its paced rate", True), ("UI idle", False)):
+            coarse, full = [], []
+            for run in range(args.runs):
+                edited = scene.with_settings(width=640, height=480, max_depth=5 if run % 2 else 4)
+                viewer.set_scene(edited)
+                p = viewer.progressive
+                kwargs = {"target": target, "viewer": viewer} if drawing else {}
+                coarse.append(until(lambda: p.progress.pass_index >= 1 or p.progress.done, **kwargs))
+                full.append(coarse[-1] + until(lambda: p.progress.pass_index >= 2 or p.progress.done, **kwargs))
+            print(f"after a change, {label}: first coarse image {1e3 * statistics.median(coarse):.0f} ms, "
+                  f"full 1-sample pass {1e3 * statistics.median(full):.0f} ms (640x480, medians of {args.runs})")
+        viewer.progressive.wait(60)
+
+        clicks = []
+        for k in range(max(args.runs, 5)):
+            start = time.perf_counter()
+            viewer.select_pixel((100 + 37 * k, 150 + 11 * k))
+            target.draw_frame(viewer.frame)
+            target.ctx.finish()
+            clicks.append(1e3 * (time.perf_counter() - start))
+        print(f"click a pixel -> its tree traced and drawn: median {statistics.median(clicks):.1f} ms (one frame included)")
+
+        rng = np.random.default_rng(0)
+        c, r = viewer.center, viewer.radius
+        lines = LineSet.of(c + r * rng.uniform(-0.5, 0.5, (10_000, 3)), c + r * rng.uniform(-0.5, 0.5, (10_000, 3)),
+                           (0.34, 0.71, 0.91, 1.0), "primary", 0, 1.5)
+        start = time.perf_counter()
+        viewer.renderer.set_lines("bench", lines, see_through=True)
+        upload = 1e3 * (time.perf_counter() - start)
+        base = statistics.median([frame_ms(target, viewer) for _ in range(5)])
+        viewer.renderer.set_lines("bench", None)
+        without = statistics.median([frame_ms(target, viewer) for _ in range(5)])
+        print(f"10,000 segments: upload {upload:.1f} ms; frame {base:.1f} ms with them, {without:.1f} ms without "
+              f"(+{base - without:.1f} ms, llvmpipe rasterising on the CPU)")
+        viewer.close()
+
+
+if __name__ == "__main__":
+    main()
