@@ -97,7 +97,7 @@ class Viewer:
         self.scene = scene
         self.center, self.radius = scene_extent(scene)
         if refit:
-            self.orbit.fit(self.center, self.radius)
+            self.reset_view()
         if self.pixel is not None:
             w, h = scene.image.width, scene.image.height
             self.pixel = (min(self.pixel[0], w - 1), min(self.pixel[1], h - 1))
@@ -163,6 +163,13 @@ class Viewer:
         except SceneError as error:
             self.message = str(error)
             self._watch = (Path(path), Path(path).stat().st_mtime) if Path(path).exists() else None
+
+    def reset_view(self) -> None:
+        """The starting view: from behind the eye and above, framing the objects, the eye and
+        the window (the lights may lie outside: their markers and shadow rays lead to them)."""
+        center, radius = scene_extent(self.scene, lights=False)
+        self.orbit = OrbitCamera(center, 1.0, DEFAULT_YAW, DEFAULT_PITCH, up=(0.0, 1.0, 0.0))
+        self.orbit.fit(center, 0.8 * radius)
 
     def view_from_eye(self) -> None:
         """Put the observer at the lecture's eye, looking through the window's centre."""
@@ -335,7 +342,7 @@ class Viewer:
             elif pressed(imgui.Key.v):
                 self.view_from_eye()
             elif pressed(imgui.Key.r):
-                self.orbit.fit(self.center, self.radius)
+                self.reset_view()
             elif pressed(imgui.Key.f):
                 return "fullscreen"
             elif pressed(imgui.Key.escape):

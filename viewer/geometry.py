@@ -161,15 +161,17 @@ def _finite_points(obj: SceneObject) -> np.ndarray:
     return object_mesh(obj, 1.0, (0.0, 0.0, 0.0))[0].astype(np.float64)
 
 
-def scene_extent(scene: Scene) -> tuple[np.ndarray, float]:
+def scene_extent(scene: Scene, lights: bool = True) -> tuple[np.ndarray, float]:
     """(center (3,), radius) of a sphere around the finite objects, the lights, the
     VRP, the eye and the view window: what the observer camera has to see.
 
     Planes are left out (they are infinite); the radius is at least 1e-3.
+    ``lights=False`` leaves the lights out (they can sit far above a small scene).
     """
     camera = scene.camera
     parts = [np.asarray(camera.vrp, np.float64)[None], camera.eye_world[None], camera.window_corners_world()]
-    parts += [np.asarray(light.position, np.float64)[None] for light in scene.lights]
+    if lights:
+        parts += [np.asarray(light.position, np.float64)[None] for light in scene.lights]
     parts += [_finite_points(obj) for obj in scene.objects if not isinstance(obj.shape, Plane)]
     points = np.concatenate(parts)
     lo, hi = points.min(axis=0), points.max(axis=0)

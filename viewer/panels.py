@@ -64,7 +64,7 @@ def menu_bar(v) -> None:
         if imgui.menu_item("View from the eye", "V", False)[0]:
             v.view_from_eye()
         if imgui.menu_item("Reset view", "R", False)[0]:
-            v.orbit.fit(v.center, v.radius)
+            v.reset_view()
         if imgui.menu_item("Projector theme (light)", "", v.theme == "light")[0]:
             set_theme(v, "light" if v.theme == "dark" else "dark")
         if imgui.menu_item("Larger text", "Ctrl+=", False)[0]:
