@@ -40,7 +40,7 @@ def test_fit_contains_keeps_aspect_and_centres(pane, image):
 
 
 def test_fit_known_numbers():
-    assert fit_image(100, 50, 320, 240) == pytest.approx((50 / 3 / 2 * 1 + (100 - 320 * 50 / 240) / 2 - 50 / 6, 0, 50 / 240))
+    assert fit_image(100, 50, 320, 240) == pytest.approx((50 / 3, 0, 50 / 240))   # height-bound, bars left and right
     assert fit_image(640, 480, 320, 240) == (0, 0, 2)
     assert fit_image(700, 480, 320, 240) == (30, 0, 2)
     with pytest.raises(ValueError, match="positive"):

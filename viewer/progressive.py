@@ -42,46 +42,102 @@ COARSE_BLOCK = 8
 #: Seconds one kernel call should take: long enough to keep the cores busy, short
 #: enough that a cancel is felt within a frame or two.
 TARGET_SECONDS = 0.03
+#: Calls the coarse pass is split into (it costs 1/64 of a full pass; the split
+#: measures what each band of rows costs, for the full pass's batches).
+COARSE_BANDS = 16
 
 
 @dataclass(frozen=True)
 class Pass:
-    """One sweep: sample ``sample`` of each (i, j) row of ``pixels``, shown in ``block`` × ``block`` squares."""
+    """One sweep: sample ``sample`` of the pixels ``which`` names, in row-major order.
+
+    ``which`` is "grid" (pixels (8a, 8b), shown as 8 × 8 blocks), "off grid"
+    (every other pixel) or "all".
+    """
 
     name: str
-    pixels: np.ndarray   # (N, 2) int64, columns (i, j)
     sample: int
-    block: int = 1
+    which: str
 
 
-def plan_passes(width: int, height: int, spp: int, block: int = COARSE_BLOCK) -> list[Pass]:
+def plan_passes(spp: int) -> list[Pass]:
     """The passes of a job: coarse, full, then one per further sample (see the module docstring)."""
-    every = tracing.all_pixels(width, height)
-    on_grid = (every[:, 0] % block == 0) & (every[:, 1] % block == 0)
-    passes = [Pass("coarse", every[on_grid], 0, block), Pass("full", every[~on_grid], 0)]
-    passes += [Pass(f"sample {m + 1}/{spp}", every, m) for m in range(1, spp)]
-    return passes
+    return ([Pass("coarse", 0, "grid"), Pass("full", 0, "off grid")]
+            + [Pass(f"sample {m + 1}/{spp}", m, "all") for m in range(1, spp)])
+
+
+def pass_pixels(which: str, width: int, height: int, block: int = COARSE_BLOCK) -> np.ndarray:
+    """The (i, j) rows of a pass, row by row; made only when the pass begins (the coarse
+    list is tiny, so the first image does not wait for the others)."""
+    ij = np.empty((height, width, 2), np.int64)
+    ij[..., 0], ij[..., 1] = np.arange(width), np.arange(height)[:, None]
+    if which == "all":
+        return ij.reshape(-1, 2)
+    if which == "grid":
+        return ij[::block, ::block].reshape(-1, 2)
+    if which == "off grid":
+        keep = np.ones((height, width), bool)
+        keep[::block, ::block] = False
+        # pick whole (i, j) rows as 16-byte records: ~8× faster than a row mask on (N, 2)
+        records = ij.reshape(-1, 2).view(np.dtype((np.void, 16)))[:, 0]
+        return records[keep.ravel()].view(np.int64).reshape(-1, 2)
+    raise ValueError(f"pass pixels must be grid, off grid or all, got {which!r}")
 
 
 class BatchSizer:
     """Pixels per kernel call so that a call takes about ``target`` seconds.
 
-    pixels = target · (rays/s) / (rays/pixel), both measured on the calls so
-    far; that is target · (pixels/s), smoothed, and allowed to grow at most 4×
-    per call so one cheap (all-sky) batch cannot make the next one far too long.
+    A call's time is Σ over its pixels of (rays per pixel) / (rays per second),
+    learned as seconds per pixel-sample for each image row from the calls so far.
+    Per row, because a pass sweeps the rows top to bottom and in the Whitted scene a
+    band of glass and floor costs ~7× a band of sky: the rows a batch is about to
+    cover predict its time far better than the last batch did. Rows not measured
+    yet cost what the last call did. What the rows ahead were measured at (by the
+    coarse pass, or an earlier pass, or the previous job) is corrected by how far
+    off the last prediction in this pass was: the spread-out coarse pixels cost
+    more each than neighbours in a run do. A new job of the same height keeps the
+    rows' costs (a moved camera changes little, and every call measures again).
     """
 
     def __init__(self, target: float = TARGET_SECONDS, first: int = 2048, smallest: int = 64):
-        self.target, self.size, self.smallest = target, first, smallest
-        self.pixels_per_second: float | None = None
+        self.target, self.first, self.smallest = target, first, smallest
+        self.row_cost = np.zeros(0)          # seconds per pixel-sample, per image row; NaN: not measured
+        self.last_cost: float | None = None
+        self.correction = 1.0                # measured / predicted, of the last call in this pass
+        self._predicted = 0.0
 
-    def update(self, pixels: int, seconds: float) -> int:
-        if pixels >= self.smallest and seconds > 0:
-            rate = pixels / seconds
-            old = self.pixels_per_second
-            self.pixels_per_second = rate if old is None else 0.5 * old + 0.5 * rate
-            self.size = int(min(4 * self.size, max(self.smallest, self.target * self.pixels_per_second)))
-        return self.size
+    def start_pass(self, rows: np.ndarray, height: int, at_most: int | None = None) -> None:
+        """Begin a pass whose k-th pixel lies in image row ``rows[k]`` (rows never decrease)."""
+        if len(self.row_cost) != height:
+            self.row_cost = np.full(height, np.nan)
+        self.rows, self.at_most, self.correction = rows, at_most, 1.0
+        self.row_start = np.searchsorted(rows, np.arange(height + 1))   # the pass's first pixel in each row
+
+    def stop(self, k: int) -> int:
+        """End (exclusive) of the batch that starts at the pass's k-th pixel."""
+        if self.last_cost is None:
+            stop = k + self.first
+        else:
+            cost = np.where(np.isnan(self.row_cost), self.last_cost, self.row_cost)
+            before = np.concatenate(([0.0], np.cumsum(np.diff(self.row_start) * cost)))  # seconds before each row
+            now = np.interp(k, self.row_start, before)
+            stop = round(float(np.interp(now + self.target / self.correction, before, self.row_start)))
+        stop = max(k + self.smallest, stop)
+        if self.at_most is not None:
+            stop = min(stop, k + self.at_most)
+        stop = min(len(self.rows), stop)
+        if self.last_cost is not None:
+            self._predicted = float(np.interp(stop, self.row_start, before) - now)
+        return stop
+
+    def update(self, k0: int, k1: int, seconds: float) -> None:
+        """Pixels k0..k1−1 took ``seconds``: that is now the cost of the rows they lie in."""
+        if k1 - k0 >= self.smallest and seconds > 0:   # fewer: the launch, not the pixels, is timed
+            if self._predicted > 0:
+                self.correction = min(4.0, max(0.25, seconds / self._predicted))
+            self.last_cost = seconds / (k1 - k0)
+            self.row_cost[self.rows[k0]:self.rows[k1 - 1] + 1] = self.last_cost
+        self._predicted = 0.0
 
 
 @dataclass(frozen=True)
@@ -114,6 +170,7 @@ class _Job:
     work_done: int = 0           # pixel-samples traced
     work_total: int = 0
     trace_seconds: float = 0.0   # inside kernel calls only
+    running_since: float = 0.0   # after pack and compile
     ended: float | None = None
     error: BaseException | None = None
     rays: RayCounts = field(default_factory=RayCounts)
@@ -163,7 +220,8 @@ class ProgressiveRenderer:
             self._cond.notify_all()
 
     def close(self) -> None:
-        """Cancel, stop the worker and wait for it; safe to call twice."""
+        """Cancel, stop the worker and wait for it (for the call in flight: ~30 ms, or the
+        kernel's first compile if that is under way); safe to call twice."""
         with self._cond:
             self._cancel_locked()
             self._closing = True
@@ -207,15 +265,17 @@ class ProgressiveRenderer:
 
     @property
     def progress(self) -> Progress:
+        """A snapshot of where the current job stands (a default, idle one before any start)."""
         with self._cond:
             job = self._job
             if job is None:
                 return Progress()
             now = job.ended if job.ended is not None else time.perf_counter()
             fraction = job.work_done / job.work_total if job.work_total else 0.0
-            rate = job.work_done / job.trace_seconds if job.trace_seconds > 0 else 0.0
+            # what is left at the pace so far, compile excluded and the Python between calls included
+            pace = (now - job.running_since) / job.work_done if job.work_done else None
             left = 0.0 if job.state == "done" else (
-                (job.work_total - job.work_done) / rate if rate > 0 else None)
+                (job.work_total - job.work_done) * pace if pace is not None else None)
             return Progress(
                 generation=job.generation, state=job.state, pass_name=job.pass_name,
                 pass_index=job.pass_index, passes=job.passes,
@@ -257,71 +317,93 @@ class ProgressiveRenderer:
                     self._cond.notify_all()
 
     def _render(self, job: _Job) -> None:
-        """Trace ``job`` pass by pass; return early once it is stale."""
+        """Trace ``job`` pass by pass; return as soon as it is stale."""
         width, height = job.scene.image.width, job.scene.image.height
         spp = job.scene.render.samples_per_pixel
         packed = pack(job.scene)
-        passes = plan_passes(width, height, spp)
+        passes = plan_passes(spp)
         tracing.render_pixels(packed, np.zeros((0, 2), np.int64), 0, 0)  # compile (or load) the kernel
-        sums = np.zeros((height, width, 3))
-        display = np.zeros((height, width, 3))
+        sums = np.zeros((height * width, 3))       # Σ of the samples so far, pixel j·W + i
+        display = np.zeros((height * width, 3))
         with self._cond:
             if self._stale(job):
                 return
             job.passes, job.work_total, job.state = len(passes), width * height * spp, "running"
+            job.running_since = time.perf_counter()
+        every = None                                # the "all" pixel list, made once for all sample passes
         for index, p in enumerate(passes):
             with self._cond:
                 if self._stale(job):
                     return
                 job.pass_index, job.pass_name = index, p.name
-            blocks = np.zeros((-(-height // p.block), -(-width // p.block), 3)) if p.block > 1 else None
-            for lo, hi in _batches(len(p.pixels), self._sizer):
-                if self._stale(job):
-                    return
-                pixels = p.pixels[lo:hi]
-                t0 = time.perf_counter()
-                out, counts = tracing.render_pixels(packed, pixels, p.sample, p.sample + 1)
-                seconds = time.perf_counter() - t0
-                self._sizer.update(len(pixels), seconds)
-                i, j = pixels[:, 0], pixels[:, 1]
-                sums[j, i] += out                               # Σ in sample order, as render() does
-                if blocks is None:
-                    display[j, i] = sums[j, i] / (p.sample + 1)  # running mean
-                else:
-                    blocks[j // p.block, i // p.block] = out
-                with self._cond:
-                    if self._stale(job):
-                        return
-                    job.work_done += len(pixels)
-                    job.trace_seconds += seconds
-                    job.rays.add(counts)
-                    if blocks is None:
-                        self._publish_locked(job, display)
-            if blocks is not None:  # the coarse image shows whole, never half-filled
-                display[:] = np.repeat(np.repeat(blocks, p.block, 0), p.block, 1)[:height, :width]
-                with self._cond:
-                    if self._stale(job):
-                        return
-                    self._publish_locked(job, display)
-        final = sums / spp
-        with self._cond:
-            if self._stale(job):
+            if p.which == "all":
+                every = pass_pixels("all", width, height) if every is None else every
+            pixels = every if p.which == "all" else pass_pixels(p.which, width, height)
+            if not self._trace_pass(job, packed, p, pixels, sums, display):
                 return
-            self._publish_locked(job, final)
-            job.state, job.ended = "done", time.perf_counter()
-            self._cond.notify_all()
+            if p.which == "grid":  # the coarse image shows whole, never half-filled
+                coarse = sums.reshape(height, width, 3)[::COARSE_BLOCK, ::COARSE_BLOCK]
+                blocks = np.repeat(np.repeat(coarse, COARSE_BLOCK, 0), COARSE_BLOCK, 1)
+                display.reshape(height, width, 3)[:] = blocks[:height, :width]
+                if not self._publish(job, display.reshape(height, width, 3)):
+                    return
+        final = sums.reshape(height, width, 3) / spp   # as render(): Σ over samples 0..s−1, then / s
+        self._publish(job, final, done=True)
 
-    def _publish_locked(self, job: _Job, display: np.ndarray) -> None:
+    def _trace_pass(self, job: _Job, packed, p: Pass, pixels: np.ndarray, sums, display) -> bool:
+        """One pass in batches of about TARGET_SECONDS each; False once the job is stale."""
+        width, height = job.scene.image.width, job.scene.image.height
+        n = len(pixels)
+        # the coarse pass goes in COARSE_BANDS calls, so the full pass starts with a cost per band of rows
+        self._sizer.start_pass(pixels[:, 1], height, -(-n // COARSE_BANDS) if p.which == "grid" else None)
+        lo = 0
+        while lo < n:
+            if self._stale(job):
+                return False
+            hi = self._sizer.stop(lo)
+            batch = pixels[lo:hi]
+            t0 = time.perf_counter()
+            out, counts = tracing.render_pixels(packed, batch, p.sample, p.sample + 1)
+            seconds = time.perf_counter() - t0
+            self._sizer.update(lo, hi, seconds)
+            lo = hi
+            self._accumulate(sums, display, batch[:, 1] * width + batch[:, 0], out, p)
+            with self._cond:
+                if self._stale(job):
+                    return False
+                job.work_done += len(batch)
+                job.trace_seconds += seconds
+                job.rays.add(counts)
+            if p.which != "grid" and not self._publish(job, display.reshape(height, width, 3)):
+                return False
+        return True
+
+    @staticmethod
+    def _accumulate(sums: np.ndarray, display: np.ndarray, flat: np.ndarray, out: np.ndarray, p: Pass) -> None:
+        """Add one batch's samples to Σ (in sample order, so Σ matches render()'s) and show
+        the running mean Σ / (m + 1) over the rows the batch spans.
+
+        The batch is a row-major run, so every pixel between its first and last has sample
+        m by now (in the full pass, the grid pixels in between had it from the coarse pass).
+        """
+        a, b = int(flat[0]), int(flat[-1]) + 1
+        if b - a == len(flat):
+            sums[a:b] += out            # a contiguous run: slices, no gather/scatter
+        else:
+            sums[flat] += out
+        if p.which != "grid":
+            display[a:b] = sums[a:b] / (p.sample + 1)
+
+    def _publish(self, job: _Job, display: np.ndarray, done: bool = False) -> bool:
+        """Hand the UI a copy of ``display`` (copied outside the lock); False if the job is stale."""
         image = display.copy()
         image.setflags(write=False)
-        self._image, self._image_generation = image, job.generation
-        self._version += 1
-
-
-def _batches(n: int, sizer: BatchSizer):
-    """(start, stop) of consecutive batches over n items, each as large as ``sizer`` says at that moment."""
-    start = 0
-    while start < n:
-        stop = min(n, start + sizer.size)
-        yield start, stop
-        start = stop
+        with self._cond:
+            if self._stale(job):
+                return False
+            self._image, self._image_generation = image, job.generation
+            self._version += 1
+            if done:
+                job.state, job.ended = "done", time.perf_counter()
+                self._cond.notify_all()
+            return True
