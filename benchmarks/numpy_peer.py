@@ -98,10 +98,10 @@ def sphere_roots(c, r, o, d):
 
 
 def plane_root(q, n, o, d):
-    """t = n·(q − o) / (n·d); parallel rays miss."""
+    """t = n·(q − o) · (1/(n·d)), as the kernel and the slab test compute it; parallel rays miss."""
     denom = dot(n, d)
     with np.errstate(invalid="ignore", divide="ignore"):
-        t = dot(n, q - o) / denom
+        t = dot(n, q - o) * (1.0 / denom)
     return np.where(denom == 0.0, INF, t)
 
 

@@ -48,11 +48,16 @@ def sphere_roots(center, radius, o, d):
 
 @jit
 def plane_root(point, normal, o, d):
-    """t = n·(q − o) / (n·d); a ray parallel to the plane never hits it."""
+    """t = n·(q − o) / (n·d); a ray parallel to the plane never hits it.
+
+    Taken as n·(q − o)·(1/(n·d)), the very operations of the box's slab test, so a
+    plane lying on a box face gives bit for bit the same t and the tie goes to the
+    earlier object, not to rounding (hard case 12).
+    """
     denom = dot(normal, d)
     if denom == 0.0:
         return INF
-    return dot(normal, sub(point, o)) / denom
+    return dot(normal, sub(point, o)) * (1.0 / denom)
 
 
 @jit
