@@ -86,32 +86,44 @@ def test_view_without_a_display_says_so():
 
 
 def test_the_window_opens_and_a_click_shows_the_ray_tree(xvfb_display, tmp_path):
-    """`raytree view` in a real GLFW window: xdotool clicks the image; the tree appears."""
-    if shutil.which("xdotool") is None:
-        pytest.skip("xdotool not installed (apt-get install -y xdotool)")
+    """`raytree view` in a real GLFW window: once the image shows, xdotool clicks it; the
+    pixel's ray tree appears; Ctrl+Q quits, saving the last frame."""
+    for tool in ("xdotool", "import"):
+        if shutil.which(tool) is None:
+            pytest.skip(f"{tool} not installed (apt-get install -y xdotool imagemagick)")
     from PIL import Image
 
     env = dict(os.environ, DISPLAY=xvfb_display)
     shot = tmp_path / "window.png"
+    lay = layout_for(1280, 720)
+    sky = (np.array([0.35, 0.6, 0.95]) * 255).round()
     proc = subprocess.Popen([sys.executable, "-m", "tracer.cli", "view", "--size", "1280x720",
-                             "--seconds", "12", "--screenshot", str(shot)],
+                             "--seconds", "240", "--screenshot", str(shot)],
                             cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         found = subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "raytree"],
                                env=env, capture_output=True, text=True, timeout=60)
         assert found.returncode == 0, found.stderr
         window = found.stdout.split()[0]
-        x, y, w, h = layout_for(1280, 720).image
-        time.sleep(1.0)
+        deadline = time.monotonic() + 120             # the first run on a machine compiles the kernel
+        while True:
+            grab = tmp_path / "grab.png"
+            subprocess.run(["import", "-window", window, str(grab)], env=env, check=True, timeout=30)
+            if colour_count(np.asarray(Image.open(grab).convert("RGB")), lay.image, sky, 3) > 5_000:
+                break
+            assert time.monotonic() < deadline, "the image never showed"
+            time.sleep(0.5)
+        x, y, w, h = lay.image
         subprocess.run(["xdotool", "mousemove", "--window", window, str(int(x + w / 2)), str(int(y + h / 2)),
                         "click", "1"], env=env, check=True)
-        _, stderr = proc.communicate(timeout=180)
+        time.sleep(1.5)
+        subprocess.run(["xdotool", "key", "ctrl+q"], env=env, check=True)   # XTEST: to the window under the pointer
+        _, stderr = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 0, stderr
     rgb = np.asarray(Image.open(shot).convert("RGB"))
     assert rgb.shape == (720, 1280, 3)
-    lay = layout_for(1280, 720)
-    assert colour_count(rgb, lay.image, (np.array([0.35, 0.6, 0.95]) * 255).round(), 3) > 5_000
+    assert colour_count(rgb, lay.image, sky, 3) > 5_000
     assert colour_count(rgb, lay.diagram, PRIMARY) > 20, "no ray tree after the click"

@@ -334,6 +334,8 @@ class Viewer:
             self.font_scale = max(0.6, self.font_scale / 1.15)
         elif ctrl and pressed(imgui.Key.s):
             panels.save_session_now(self)
+        elif ctrl and pressed(imgui.Key.q):
+            return "quit"
         elif not ctrl:
             if pressed(imgui.Key.b):
                 self.blackout = not self.blackout

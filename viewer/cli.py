@@ -65,7 +65,7 @@ def view(argv: list[str]) -> int:
             result = window.draw_frame(viewer.frame)
             if result == "fullscreen":
                 window.toggle_fullscreen()
-            last = ((args.frames is not None and window.frame_count >= args.frames)
+            last = (result == "quit" or (args.frames is not None and window.frame_count >= args.frames)
                     or (args.seconds is not None and time.monotonic() - started >= args.seconds))
             if last and args.screenshot:
                 window.save_png(args.screenshot)

@@ -366,6 +366,7 @@ KEYS = [
     ("drag / right-drag / wheel", "orbit / pan / zoom the 3D pane"), ("V", "view from the eye"),
     ("R", "reset the view"), ("F", "fullscreen"), ("B", "blackout"), ("Ctrl+= / Ctrl+-", "text size"),
     ("Ctrl+Z / Ctrl+Y", "undo / redo"), ("Ctrl+S", "save the session"), ("Esc", "clear the selection"),
+    ("Ctrl+Q", "quit"),
     ("?", "this help"),
 ]
 

@@ -75,8 +75,12 @@ class GLTarget:
         result = frame(self.ctx, self.fbo, width, height)
         imgui.render()
         self.renderer.render(imgui.get_draw_data(), self.fbo)
+        self._after_frame()
         self.frame_count += 1
         return result
+
+    def _after_frame(self) -> None:
+        """Hook after a frame has consumed its input (the window releases held modifiers)."""
 
     def present(self) -> None:
         """Show the frame (swap buffers); nothing to do offscreen."""
@@ -206,6 +210,9 @@ class Window(GLTarget):
 
     def present(self) -> None:
         self._glfw.swap_buffers(self.window)
+
+    def _after_frame(self) -> None:
+        self.input.flush_releases()
 
     def wait_events(self, timeout: float) -> None:
         """Sleep until input arrives or ``timeout`` seconds pass (the frame pacer's pause)."""

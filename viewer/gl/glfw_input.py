@@ -69,14 +69,35 @@ class GlfwInput:
         glfw.set_mouse_button_callback(window, self.on_mouse_button)
         glfw.set_scroll_callback(window, self.on_scroll)
         glfw.set_window_focus_callback(window, self.on_focus)
+        self._mod_down = {mod: False for mod in _MODIFIERS}
+        self._pending_releases: set = set()
 
     def update_modifiers(self) -> None:
-        """Ctrl/Shift/Alt/Super from the key state (X11's ``mods`` lag on the modifier itself)."""
+        """Ctrl/Shift/Alt/Super from the key state (X11's ``mods`` lag on the modifier itself).
+
+        A release is held back until the frame has been drawn (:meth:`flush_releases`): a fast
+        chord (Ctrl down, Q down, Ctrl up in one poll) would otherwise reach ImGui with
+        Ctrl already up when it sees the Q.
+        """
         io = imgui.get_io()
         for mod, (left, right) in _MODIFIERS.items():
             down = glfw.get_key(self.window, left) == glfw.PRESS or \
                 glfw.get_key(self.window, right) == glfw.PRESS
-            io.add_key_event(mod, down)
+            if down:
+                self._pending_releases.discard(mod)
+                if not self._mod_down[mod]:
+                    io.add_key_event(mod, True)
+                    self._mod_down[mod] = True
+            elif self._mod_down[mod]:
+                self._pending_releases.add(mod)
+
+    def flush_releases(self) -> None:
+        """Send the modifier releases held back (called after each frame consumed its input)."""
+        io = imgui.get_io()
+        for mod in self._pending_releases:
+            io.add_key_event(mod, False)
+            self._mod_down[mod] = False
+        self._pending_releases.clear()
 
     def on_key(self, _window, key, _scancode, action, _mods) -> None:
         if action == glfw.REPEAT:
