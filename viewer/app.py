@@ -176,11 +176,12 @@ class Viewer:
         self.orbit = view_from_eye(self.scene.camera)
 
     def frame_interval(self) -> float:
-        """Seconds until the next frame is worth drawing: 30 frames/s while the image fills
-        in or the user acts, 4 frames/s when nothing moves. On a CPU-rendered display the
-        frames share the cores with the tracer, so drawing more would only slow it."""
+        """Seconds until the next frame is worth drawing unprompted: 20 frames/s while the
+        image fills in, 4 frames/s when nothing moves; input wakes the loop at once. On a
+        CPU-rendered display the frames share the cores with the tracer, so drawing more
+        would only slow it."""
         busy = not self.progressive.progress.done or self.progressive.version != self._image_version
-        return 1 / 30 if busy else 0.25
+        return 1 / 20 if busy else 0.25
 
     def close(self) -> None:
         self.progressive.close()
