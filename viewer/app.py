@@ -75,6 +75,7 @@ class Viewer:
         self.message = ""                    # why the last edit was not taken, shown in the panel
         self.status = ""
         self.show_help = False
+        self.frame_shot: Path | None = None      # asked for by the menu; the window loop saves it
         self.blackout = False
         self.undo_stack: list[tracer.Scene] = []
         self.redo_stack: list[tracer.Scene] = []
@@ -335,6 +336,8 @@ class Viewer:
             self.font_scale = max(0.6, self.font_scale / 1.15)
         elif ctrl and pressed(imgui.Key.s):
             panels.save_session_now(self)
+        elif ctrl and pressed(imgui.Key.o):
+            panels.open_session_now(self)
         elif ctrl and pressed(imgui.Key.q):
             return "quit"
         elif not ctrl:

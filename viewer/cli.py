@@ -65,6 +65,9 @@ def view(argv: list[str]) -> int:
             result = window.draw_frame(viewer.frame)
             if result == "fullscreen":
                 window.toggle_fullscreen()
+            if viewer.frame_shot is not None:           # "Save frame as PNG": read before the swap
+                window.save_png(viewer.frame_shot)
+                viewer.status, viewer.frame_shot = f"saved {viewer.frame_shot.resolve()}", None
             last = (result == "quit" or (args.frames is not None and window.frame_count >= args.frames)
                     or (args.seconds is not None and time.monotonic() - started >= args.seconds))
             if last and args.screenshot:

@@ -153,5 +153,5 @@ def lights_and_eye(scene: Scene, theme: str = "dark") -> tuple[np.ndarray, np.nd
     positions = [np.array(l.position) for l in scene.lights] + [scene.camera.eye_world]
     colors = [(*np.clip(np.array(l.intensity) / max(max(l.intensity), 1e-9), 0, 1), 1.0) for l in scene.lights]
     colors.append(FRAME_COLOUR[theme])
-    labels = [Label(f"L{k}", np.array(l.position), colors[k]) for k, l in enumerate(scene.lights)]
+    labels = [Label(f"L{k}", np.array(l.position), FRAME_COLOUR[theme]) for k, l in enumerate(scene.lights)]
     return np.array(positions).reshape(-1, 3), np.array(colors).reshape(-1, 4), labels

@@ -53,8 +53,10 @@ def menu_bar(v) -> None:
         imgui.separator()
         if imgui.menu_item("Save session", "Ctrl+S", False)[0]:
             save_session_now(v)
-        if imgui.menu_item(f"Open session ({SESSION_FILE})", "", False, SESSION_FILE.exists())[0]:
+        if imgui.menu_item(f"Open session ({SESSION_FILE})", "Ctrl+O", False, SESSION_FILE.exists())[0]:
             open_session_now(v)
+        if imgui.menu_item("Save frame as PNG", "", False)[0]:
+            v.frame_shot = Path(f"raytree-frame-{time.strftime('%H%M%S')}.png")
         if imgui.menu_item("Save image as PNG", "", False)[0]:
             path = Path(f"raytree-image-{time.strftime('%H%M%S')}.png")
             tracer.output.write_image(path, v.progressive.image, v.scene.render.gamma)
@@ -222,7 +224,27 @@ def progress_line(v, p) -> None:
 
 # ---- 3D labels and row / column rays ---------------------------------------------------
 
+LEGEND = (("primary", "solid"), ("reflected", "dashed"), ("transmitted", "dash-dot"),
+          ("shadow", "dotted"), ("blocked", "dotted, past the blocker"))
+
+
+def legend(v, rect) -> None:
+    """Which colour and dash is which ray: no meaning rests on colour alone."""
+    x, y, w, h = rect
+    draw = imgui.get_window_draw_list()
+    colours = RAY_COLOURS[v.theme]
+    line = imgui.get_text_line_height() + 2
+    top = y + h - line * len(LEGEND) - 6
+    for k, (kind, dash) in enumerate(LEGEND):
+        yy = top + k * line + line / 2
+        pattern = {"solid": [(0, 28)], "dashed": [(0, 10), (16, 26)], "dash-dot": [(0, 12), (17, 19), (24, 28)]}
+        for a, b in pattern.get(dash, [(q, q + 2) for q in range(0, 28, 5)]):
+            draw.add_line((x + 10 + a, yy), (x + 10 + b, yy), _u32(colours[kind]), 2.5)
+        draw.add_text((x + 46, yy - line / 2 + 1), _u32(colours[kind]), f"{kind} ({dash})")
+
+
 def scene_labels(v, rect) -> None:
+    legend(v, rect)
     x, y, w, h = rect
     labels = v.frame_labels + v.marker_labels if hasattr(v, "frame_labels") else []
     if not labels:
@@ -365,7 +387,8 @@ KEYS = [
     ("click", "inspect a pixel's ray tree"), ("arrows", "step the selected pixel"),
     ("drag / right-drag / wheel", "orbit / pan / zoom the 3D pane"), ("V", "view from the eye"),
     ("R", "reset the view"), ("F", "fullscreen"), ("B", "blackout"), ("Ctrl+= / Ctrl+-", "text size"),
-    ("Ctrl+Z / Ctrl+Y", "undo / redo"), ("Ctrl+S", "save the session"), ("Esc", "clear the selection"),
+    ("Ctrl+Z / Ctrl+Y", "undo / redo"), ("Ctrl+S / Ctrl+O", "save / open the session"),
+    ("Esc", "clear the selection"),
     ("Ctrl+Q", "quit"),
     ("?", "this help"),
 ]
