@@ -1,5 +1,6 @@
 """Shared helpers: scenes written inline as the dicts a TOML file parses to."""
 
+import contextlib
 import copy
 import os
 import shutil
@@ -56,3 +57,23 @@ def xvfb_display():
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+
+
+@contextlib.contextmanager
+def gl_target(size=(640, 360), scale=1.0):
+    """The one place tests make a GL context: an EGL framebuffer on Mesa llvmpipe (pixel
+    checks are pinned to it; anything else skips), error-free before and after."""
+    try:
+        from viewer.gl.context import Offscreen
+        target = Offscreen(size, scale=scale)
+    except Exception as exc:  # noqa: BLE001 -- no EGL, no libEGL: nothing to test here
+        pytest.skip(f"no EGL context: {exc}")
+    try:
+        renderer = target.ctx.info["GL_RENDERER"]
+        if "llvmpipe" not in renderer:
+            pytest.skip(f"pixel checks are pinned to Mesa llvmpipe, got {renderer!r}")
+        assert target.ctx.error == "GL_NO_ERROR"
+        yield target
+        assert target.ctx.error == "GL_NO_ERROR"
+    finally:
+        target.close()

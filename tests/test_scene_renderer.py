@@ -16,12 +16,13 @@ import time
 import numpy as np
 import pytest
 
+from conftest import gl_target
+
 moderngl = pytest.importorskip("moderngl")
 pytest.importorskip("imgui_bundle")
 
 import tracer  # noqa: E402
 from viewer.geometry import scene_extent  # noqa: E402
-from viewer.gl.context import Offscreen  # noqa: E402
 from viewer.gl.scene_renderer import SEE_THROUGH_ALPHA, SceneRenderer  # noqa: E402
 from viewer.lines import DASHED, DOTTED, SOLID, LineSet  # noqa: E402
 from viewer.orbit import OrbitCamera, project, view_from_eye  # noqa: E402
@@ -33,20 +34,8 @@ BG = np.round(np.array(BACKGROUND[:3]) * 255)
 
 @pytest.fixture(scope="module")
 def target():
-    """The one place these tests make a GL context: EGL llvmpipe, error-free before and after."""
-    try:
-        target = Offscreen(SIZE)
-    except Exception as exc:  # no EGL / no libEGL: nothing to test on this machine
-        pytest.skip(f"no EGL context: {exc}")
-    try:
-        renderer = target.ctx.info["GL_RENDERER"]
-        if "llvmpipe" not in renderer:
-            pytest.skip(f"pixel checks are pinned to Mesa llvmpipe, got {renderer!r}")
-        assert target.ctx.error == "GL_NO_ERROR"
+    with gl_target(SIZE) as target:
         yield target
-        assert target.ctx.error == "GL_NO_ERROR"
-    finally:
-        target.close()
 
 
 @contextlib.contextmanager

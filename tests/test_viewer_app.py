@@ -16,6 +16,8 @@ import tracer  # noqa: E402
 from viewer.app import layout_for  # noqa: E402
 from viewer.cli import take_snapshot  # noqa: E402
 
+from conftest import gl_target  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 PRIMARY = np.array([0x56, 0xB4, 0xE9])      # the dark theme's primary-ray colour
 
@@ -28,15 +30,8 @@ def colour_count(rgb, rect, colour, tolerance=12):
 
 @pytest.fixture(scope="module")
 def snapshots(tmp_path_factory):
-    try:
-        import moderngl
-        ctx = moderngl.create_standalone_context(backend="egl")
-        renderer = ctx.info["GL_RENDERER"]
-        ctx.release()
-    except Exception as error:  # noqa: BLE001
-        pytest.skip(f"no EGL context: {error}")
-    if "llvmpipe" not in renderer:
-        pytest.skip(f"pixel checks are pinned to Mesa llvmpipe, got {renderer!r}")
+    with gl_target((64, 64)):
+        pass                                          # skips unless EGL on llvmpipe works here
     out = tmp_path_factory.mktemp("snap")
     scene = tracer.load_scene()
     plain, _ = take_snapshot(scene, out / "plain.png", (1600, 900))

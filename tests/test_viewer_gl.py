@@ -8,7 +8,6 @@ before and after.
 
 from __future__ import annotations
 
-import contextlib
 import os
 import shutil
 import subprocess
@@ -23,28 +22,11 @@ moderngl = pytest.importorskip("moderngl")
 imgui = pytest.importorskip("imgui_bundle").imgui
 
 from viewer.gl import demo  # noqa: E402
-from viewer.gl.context import Offscreen  # noqa: E402
+
+from conftest import gl_target  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SIZE = (640, 360)
-
-
-@contextlib.contextmanager
-def gl_target(size=SIZE, scale=1.0):
-    """The one place tests make a GL context: EGL llvmpipe, error-free before and after."""
-    try:
-        target = Offscreen(size, scale=scale)
-    except Exception as exc:  # no EGL / no libEGL: nothing to test on this machine
-        pytest.skip(f"no EGL context: {exc}")
-    try:
-        renderer = target.ctx.info["GL_RENDERER"]
-        if "llvmpipe" not in renderer:
-            pytest.skip(f"pixel checks are pinned to Mesa llvmpipe, got {renderer!r}")
-        assert target.ctx.error == "GL_NO_ERROR"
-        yield target
-        assert target.ctx.error == "GL_NO_ERROR"
-    finally:
-        target.close()
 
 
 def render_demo(size=SIZE, scale=1.0, frames=3):

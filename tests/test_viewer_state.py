@@ -1,6 +1,5 @@
 """The viewer's state without GL: edits, refusals, undo/redo, selection, reload on change."""
 
-import dataclasses
 import time
 
 import numpy as np

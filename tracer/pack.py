@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 from tracer import layout as L
-from tracer.scene import Box, Mesh, Plane, Scene, Sphere, Triangle
+from tracer.scene import Box, Plane, Scene, Sphere, Triangle
 
 
 class Packed(NamedTuple):

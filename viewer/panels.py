@@ -15,8 +15,9 @@ import numpy as np
 from imgui_bundle import imgui
 
 import tracer
-from tracer.camera import Camera
+from tracer.camera import angles_to_vpn
 from tracer.loader import ASSETS
+from tracer.output import write_image
 from viewer.diagram import MAX_LEVELS, layout
 from viewer.explain import formula_lines, num, rgb
 from viewer.lines import SOLID, LineSet
@@ -59,7 +60,7 @@ def menu_bar(v) -> None:
             v.frame_shot = Path(f"raytree-frame-{time.strftime('%H%M%S')}.png")
         if imgui.menu_item("Save image as PNG", "", False)[0]:
             path = Path(f"raytree-image-{time.strftime('%H%M%S')}.png")
-            tracer.output.write_image(path, v.progressive.image, v.scene.render.gamma)
+            write_image(path, v.progressive.image, v.scene.render.gamma)
             v.status = f"saved {path}"
         imgui.end_menu()
     if imgui.begin_menu("View"):
@@ -132,7 +133,7 @@ def controls(v, rect) -> None:
         theta = math.degrees(math.atan2(cam.n[1], cam.n[0]))
         changed, (phi2, theta2) = imgui.slider_float2("phi, theta", [phi, theta], -180.0, 180.0, "%.1f")
         if changed:
-            v.edit(lambda s: _with_camera(s, vpn=tracer.camera.angles_to_vpn(phi2, theta2)))
+            v.edit(lambda s: _with_camera(s, vpn=angles_to_vpn(phi2, theta2)))
         _camera_field(v, "up", "up", cam.up)
         changed, window = imgui.input_float4("window wl wr wb wt", imgui.ImVec4(*cam.window), "%.3f",
                                              imgui.InputTextFlags_.enter_returns_true)
