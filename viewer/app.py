@@ -76,6 +76,8 @@ class Viewer:
         self.status = ""
         self.show_help = False
         self.frame_shot: Path | None = None      # asked for by the menu; the window loop saves it
+        self.open_dialog = False
+        self.open_path = str(scene.source) if scene.source else ""
         self.blackout = False
         self.undo_stack: list[tracer.Scene] = []
         self.redo_stack: list[tracer.Scene] = []
@@ -218,6 +220,7 @@ class Viewer:
         panels.diagram(self, self.layout.diagram)
         if self.show_help:
             panels.help_window(self)
+        panels.open_dialog(self)
         return self._keys()
 
     def _upload_image(self) -> None:
@@ -337,7 +340,7 @@ class Viewer:
         elif ctrl and pressed(imgui.Key.s):
             panels.save_session_now(self)
         elif ctrl and pressed(imgui.Key.o):
-            panels.open_session_now(self)
+            self.open_dialog = True
         elif ctrl and pressed(imgui.Key.q):
             return "quit"
         elif not ctrl:

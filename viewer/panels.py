@@ -46,6 +46,9 @@ def menu_bar(v) -> None:
     if not imgui.begin_main_menu_bar():
         return
     if imgui.begin_menu("Scene"):
+        if imgui.menu_item("Open file...", "Ctrl+O", False)[0]:
+            v.open_dialog = True
+        imgui.separator()
         for path in sorted((ASSETS / "scenes").glob("*.toml")):
             if imgui.menu_item(f"Open {path.name}", "", False)[0]:
                 v.open_scene(path)
@@ -54,7 +57,7 @@ def menu_bar(v) -> None:
         imgui.separator()
         if imgui.menu_item("Save session", "Ctrl+S", False)[0]:
             save_session_now(v)
-        if imgui.menu_item(f"Open session ({SESSION_FILE})", "Ctrl+O", False, SESSION_FILE.exists())[0]:
+        if imgui.menu_item(f"Open session ({SESSION_FILE})", "", False, SESSION_FILE.exists())[0]:
             open_session_now(v)
         if imgui.menu_item("Save frame as PNG", "", False)[0]:
             v.frame_shot = Path(f"raytree-frame-{time.strftime('%H%M%S')}.png")
@@ -94,6 +97,32 @@ def menu_bar(v) -> None:
     imgui.end_main_menu_bar()
 
 
+def open_dialog(v) -> None:
+    """Open a scene file (.toml) or a session (.json) by its path."""
+    if v.open_dialog:
+        imgui.open_popup("Open a scene or a session")
+        v.open_dialog = False
+    opened, _ = imgui.begin_popup_modal("Open a scene or a session", None, imgui.WindowFlags_.always_auto_resize)
+    if not opened:
+        return
+    imgui.text("Path of a scene file (.toml) or a session (.json):")
+    imgui.set_next_item_width(480)
+    if imgui.is_window_appearing():
+        imgui.set_keyboard_focus_here()
+    entered, v.open_path = imgui.input_text("##path", v.open_path, imgui.InputTextFlags_.enter_returns_true)
+    if imgui.button("Open") or entered:
+        path = Path(v.open_path).expanduser()
+        if path.suffix.lower() == ".json":
+            open_session_now(v, path)
+        else:
+            v.open_scene(path)
+        imgui.close_current_popup()
+    imgui.same_line()
+    if imgui.button("Cancel") or imgui.is_key_pressed(imgui.Key.escape):
+        imgui.close_current_popup()
+    imgui.end_popup()
+
+
 def set_theme(v, theme: str) -> None:
     v.theme = theme
     (imgui.style_colors_light if theme == "light" else imgui.style_colors_dark)()
@@ -105,15 +134,15 @@ def save_session_now(v) -> None:
     v.status = f"saved {SESSION_FILE.resolve()}"
 
 
-def open_session_now(v) -> None:
+def open_session_now(v, path: Path = SESSION_FILE) -> None:
     try:
-        session = load_session(SESSION_FILE)
+        session = load_session(path)
     except (ValueError, tracer.SceneError) as error:
         v.message = str(error)
         return
     v.set_scene(session["scene"], refit=True)
     v.select_pixel(session["pixel"])
-    v.status = f"opened {SESSION_FILE}"
+    v.status = f"opened {path}"
 
 
 # ---- controls --------------------------------------------------------------------------
@@ -388,7 +417,7 @@ KEYS = [
     ("click", "inspect a pixel's ray tree"), ("arrows", "step the selected pixel"),
     ("drag / right-drag / wheel", "orbit / pan / zoom the 3D pane"), ("V", "view from the eye"),
     ("R", "reset the view"), ("F", "fullscreen"), ("B", "blackout"), ("Ctrl+= / Ctrl+-", "text size"),
-    ("Ctrl+Z / Ctrl+Y", "undo / redo"), ("Ctrl+S / Ctrl+O", "save / open the session"),
+    ("Ctrl+Z / Ctrl+Y", "undo / redo"), ("Ctrl+S", "save the session"), ("Ctrl+O", "open a scene or session"),
     ("Esc", "clear the selection"),
     ("Ctrl+Q", "quit"),
     ("?", "this help"),
