@@ -9,6 +9,7 @@ The tracer does the work; this module only shows what it returns.
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 from pathlib import Path
 
@@ -58,6 +59,11 @@ def layout_for(width: float, height: float) -> Layout:
                   inspector=(0, top + upper, half, lower), diagram=(half, top + upper, main - half, lower))
 
 
+def _load_ray_tree_kernel() -> None:
+    tiny = tracer.parse_scene({"image": {"width": 2, "height": 2}}, "warm-up")
+    tracer.trace_pixel(tiny, 0, 0)
+
+
 class Viewer:
     """State of one viewer session and the frame function that draws it."""
 
@@ -89,6 +95,9 @@ class Viewer:
         self._watch = None
         self.scene = None
         self.set_scene(scene, remember=False, refit=True)
+        # The first click would otherwise load (on a new machine: compile) the ray-tree kernel.
+        # It is not a parallel kernel, so loading it beside the image worker is safe.
+        threading.Thread(target=_load_ray_tree_kernel, name="raytree-warm-up", daemon=True).start()
 
     # ---- state changes -------------------------------------------------------------------
 

@@ -245,6 +245,8 @@ def progress_line(v, p) -> None:
         return
     left = "done" if p.done else f"{p.seconds_left:.1f} s left" if p.seconds_left is not None else ""
     overlay = f"{p.pass_name}  {100 * p.fraction:.0f}%  {p.rays_per_second / 1e6:.1f} Mrays/s  {left}"
+    if p.state == "starting":
+        overlay = "loading the tracer (its first run on a machine compiles it: about 20 s)"
     imgui.progress_bar(p.fraction, imgui.ImVec2(-1, 0), overlay)
     if v.pixel is not None and v.tree is not None:
         imgui.text(f"pixel ({v.pixel[0]}, {v.pixel[1]})  I = {rgb(v.tree.color)}   arrows: step the pixel")
