@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from tracer.camera import CameraError
-from tracer.loader import DEFAULT_SCENE, SceneError, load_scene
+from tracer.loader import SceneError, load_scene
 from tracer.output import OutputError, write_image
 
 
@@ -154,17 +154,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main_job() -> int:
-    """No arguments: open the viewer on the default scene; without a viewer, render it."""
-    if importlib.util.find_spec("viewer.cli") is not None:
-        return _viewer_command("view", [])
-    output = Path("whitted.png")
-    print(f"raytree: rendering the built-in Whitted 1980 scene ({DEFAULT_SCENE.name}) to {output}",
-          file=sys.stderr)
-    code = main(["render", "-o", str(output), "--stats"])
-    if code == 0:
-        print(f"raytree: wrote {output.resolve()}; try `raytree inspect --pixel 160 120` "
-              "to see one pixel's ray tree", file=sys.stderr)
-    return code
+    """No arguments: the viewer on the built-in Whitted scene."""
+    return _viewer_command("view", [])
 
 
 if __name__ == "__main__":

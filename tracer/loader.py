@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from tracer.camera import Camera, CameraError, angles_to_vpn
+from tracer.surprises import surprises
+from tracer.table import SceneError, Table as _Table, did_you_mean as _did_you_mean, show as _show
 from tracer.scene import (
     DEFAULT_MATERIAL,
     DEFAULT_MATERIAL_NAME,
@@ -45,117 +47,6 @@ TABLES = ("camera", "image", "render", "light", "material", "object")
 SAMPLERS = ("grid", "jitter")
 # Relative size below which a transform's linear part counts as singular.
 SINGULAR_TOLERANCE = 1e-12
-
-
-class SceneError(ValueError):
-    """A scene (or a setting) that cannot be traced; the message says where and why."""
-
-
-class _Table:
-    """One table of the file being read: checks its keys and names it in errors."""
-
-    def __init__(self, file: str, name: str, data, valid: tuple[str, ...]):
-        self.file, self.name = file, name
-        if not isinstance(data, dict):
-            self.fail(f"must be a table, got {_show(data)}")
-        self.data = data
-        for key in data:
-            if key not in valid:
-                self.fail(f"unknown key '{key}'{_did_you_mean(key, valid)}; valid keys: {', '.join(valid)}")
-
-    def fail(self, message: str, key: str | None = None):
-        subject = f"{key} {message}" if key else message
-        raise SceneError(f"{self.file}: {self.name}: {subject}")
-
-    def has(self, key: str) -> bool:
-        return key in self.data
-
-    def number(self, key: str, default: float, *, minimum=None, above=None) -> float:
-        if key not in self.data:
-            return default
-        raw = self.data[key]
-        x = self._number(raw, key)
-        if minimum is not None and x < minimum:
-            self.fail(f"must be >= {minimum}, got {_show(raw)}", key)
-        if above is not None and not x > above:
-            self.fail(f"must be > {above}, got {_show(raw)}", key)
-        return x
-
-    def integer(self, key: str, default: int, *, minimum: int) -> int:
-        if key not in self.data:
-            return default
-        x = self.data[key]
-        if isinstance(x, bool) or not isinstance(x, int):
-            self.fail(f"must be an integer, got {_show(x)}", key)
-        if x < minimum:
-            self.fail(f"must be >= {minimum}, got {x}", key)
-        return x
-
-    def vector(self, key: str, default, length: int = 3, value=None) -> tuple[float, ...]:
-        if value is None:
-            if key not in self.data:
-                return default
-            value = self.data[key]
-        if not isinstance(value, list) or len(value) != length:
-            self.fail(f"must be a list of {length} numbers, got {_show(value)}", key)
-        return tuple(self._number(x, key) for x in value)
-
-    def color(self, key: str, default) -> tuple[float, float, float]:
-        c = self.vector(key, default)
-        if min(c) < 0:
-            self.fail(f"must have no negative component, got {list(c)}", key)
-        return c
-
-    def direction(self, key: str, default) -> tuple[float, float, float]:
-        d = self.vector(key, default)
-        if not np.linalg.norm(d) > 0:
-            self.fail(f"must not be the zero vector, got {list(d)}", key)
-        return d
-
-    def string(self, key: str, default: str | None, choices: tuple[str, ...] | None = None):
-        if key not in self.data:
-            return default
-        s = self.data[key]
-        if not isinstance(s, str):
-            self.fail(f"must be a string, got {_show(s)}", key)
-        if choices and s not in choices:
-            self.fail(f"must be one of {', '.join(choices)}, got '{s}'{_did_you_mean(s, choices)}", key)
-        return s
-
-    def _number(self, x, key: str) -> float:
-        if isinstance(x, bool) or not isinstance(x, (int, float)):
-            self.fail(f"must be a number, got {_show(x)}", key)
-        if not math.isfinite(x):
-            self.fail(f"must be a finite number, got {x}", key)
-        return float(x)
-
-
-def _show(x) -> str:
-    text = repr(x)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _did_you_mean(word: str, valid) -> str:
-    """The nearest valid names by edit distance (a swap of two letters counts as one
-    edit, and an anagram wins a tie: "vnp" → "vpn", not "vrp")."""
-    if not isinstance(word, str) or not valid:
-        return ""
-    scored = sorted((_edits(word, v), sorted(word) != sorted(v), v) for v in valid)
-    best = scored[0]
-    if best[0] > max(1, len(word) // 3 + 1):
-        return ""
-    return f" (did you mean '{best[2]}'?)"
-
-
-def _edits(a: str, b: str) -> int:
-    """Damerau–Levenshtein distance (optimal string alignment)."""
-    d = [[i + j if i * j == 0 else 0 for j in range(len(b) + 1)] for i in range(len(a) + 1)]
-    for i in range(1, len(a) + 1):
-        for j in range(1, len(b) + 1):
-            d[i][j] = min(d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] != b[j - 1]))
-            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
-                d[i][j] = min(d[i][j], d[i - 2][j - 2] + 1)
-    return d[len(a)][len(b)]
 
 
 def load_scene(path: str | Path | None = None) -> Scene:
@@ -198,7 +89,7 @@ def parse_scene(data: dict, source: str | Path = "<scene>") -> Scene:
         objects.append(_object(file, base, k, t, materials, warnings))
     scene = Scene(camera=camera, image=image, render=render, lights=lights, materials=materials,
                   objects=tuple(objects), source=Path(source) if isinstance(source, Path) else None)
-    warnings += _surprises(scene)
+    warnings += surprises(scene)
     return Scene(**{**scene.__dict__, "warnings": tuple(f"{file}: {w}" for w in warnings)})
 
 
@@ -454,71 +345,6 @@ def _rotation(axis, degrees: float) -> np.ndarray:
     rotation[:3, :3] = np.cos(theta) * np.eye(3) + np.sin(theta) * cross + (1 - np.cos(theta)) * np.outer(k, k)
     return rotation
 
-
-def _surprises(scene: Scene) -> list[str]:
-    """Warnings for legal scenes that a teacher would want pointed out."""
-    warnings = []
-    used = {obj.material for obj in scene.objects}
-    for name, m in scene.materials.items():
-        total = m.ka + m.kd + m.ks + m.kr + m.kt
-        if name in used and total > 1 + 1e-9:
-            warnings.append(f"material '{name}': ka + kd + ks + kr + kt = {total:.3g} > 1, so the surface gives back more light than it receives")
-    for k, light in enumerate(scene.lights):
-        for m, obj in enumerate(scene.objects):
-            if scene.material_of(obj).kt == 0 and _inside(obj, np.array(light.position)):
-                warnings.append(f"light {k} at {list(light.position)} is inside opaque object {m} ({obj.label(m)}): it lights nothing outside")
-    return warnings + _coplanar(scene.objects)
-
-
-# Relative distance below which two plane equations count as the same plane.
-COPLANAR_TOLERANCE = 1e-9
-
-
-def _coplanar(objects) -> list[str]:
-    """Planes with one plane equation n·p = h, or a plane lying on a face of a box
-    (untransformed objects): the surfaces coincide, and which one a ray sees is decided
-    by object order alone (hard case 12)."""
-    surfaces = []   # (object, what, unit n, h, size of the numbers that made h)
-    for k, obj in enumerate(objects):
-        if obj.transform is not None:
-            continue
-        shape = obj.shape
-        if isinstance(shape, Plane):
-            n, q = np.array(shape.normal), np.array(shape.point)
-            surfaces.append((k, "", n, float(n @ q), float(np.abs(q).max())))
-        elif isinstance(shape, Box):
-            for axis, name in enumerate("xyz"):
-                for side, value in (("min", shape.min[axis]), ("max", shape.max[axis])):
-                    n = np.eye(3)[axis]
-                    surfaces.append((k, f"'s face {name} = {side}", n, value, abs(value)))
-    warnings = []
-    for a, (k, what, n, h, size) in enumerate(surfaces):
-        if not isinstance(objects[k].shape, Plane):
-            continue
-        for m, what2, n2, h2, size2 in surfaces[:a] + surfaces[a + 1:]:
-            if m == k or (isinstance(objects[m].shape, Plane) and m < k):
-                continue
-            for sign in (1.0, -1.0):
-                if (np.abs(n - sign * n2).max() <= COPLANAR_TOLERANCE
-                        and abs(h - sign * h2) <= COPLANAR_TOLERANCE * max(size, size2)):
-                    first, second = sorted((k, m))
-                    warnings.append(
-                        f"object {k} ({objects[k].label(k)}) lies in the plane of object {m} "
-                        f"({objects[m].label(m)}{what2}): where the two overlap a ray meets both at "
-                        f"the same t, and the tie goes to the earlier object, {first}, not {second}")
-                    break
-    return warnings
-
-
-def _inside(obj: SceneObject, p: np.ndarray) -> bool:
-    if obj.transform is not None:
-        p = (np.linalg.inv(obj.transform.array) @ np.append(p, 1.0))[:3]
-    shape = obj.shape
-    if isinstance(shape, Sphere):
-        return float(np.linalg.norm(p - np.array(shape.center))) < shape.radius
-    if isinstance(shape, Box):
-        return bool(np.all(p > shape.min) and np.all(p < shape.max))
-    return False
 
 
 __all__ = ["DEFAULT_MATERIAL", "DEFAULT_SCENE", "SceneError", "load_scene", "parse_scene", "check_settings"]
