@@ -30,6 +30,7 @@ def test_a_degenerate_camera_keeps_the_last_valid_view_and_says_why(viewer):
 def test_undo_and_redo_walk_the_edits(viewer):
     first = viewer.scene
     viewer.edit(lambda s: s.with_settings(max_depth=2))
+    time.sleep(0.45)                                    # two separate edits, not one drag
     viewer.edit(lambda s: s.with_settings(max_depth=1))
     viewer.undo()
     assert viewer.scene.render.max_depth == 2
@@ -37,6 +38,15 @@ def test_undo_and_redo_walk_the_edits(viewer):
     assert viewer.scene is first
     viewer.redo()
     assert viewer.scene.render.max_depth == 2
+
+
+def test_a_dragged_slider_is_one_undo_step(viewer):
+    first = viewer.scene
+    for depth in (4, 3, 2, 1):                          # edits within a fraction of a second
+        viewer.edit(lambda s, depth=depth: s.with_settings(max_depth=depth))
+    assert viewer.scene.render.max_depth == 1
+    viewer.undo()
+    assert viewer.scene is first
 
 
 def test_selecting_a_pixel_traces_its_tree_and_edits_retrace_it(viewer):

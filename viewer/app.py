@@ -34,6 +34,8 @@ from viewer.style import BACKGROUND
 MENU_HEIGHT = 22.0   # points
 # The observer starts behind and to the left of the lecture's eye, above it (slide 1's view).
 DEFAULT_YAW, DEFAULT_PITCH = 215.0, 22.0
+EDIT_MERGE_SECONDS = 0.4    # edits closer than this (a dragged slider) are one undo step
+UNDO_LIMIT = 200
 
 
 @dataclasses.dataclass
@@ -87,6 +89,8 @@ class Viewer:
         self.blackout = False
         self.undo_stack: list[tracer.Scene] = []
         self.redo_stack: list[tracer.Scene] = []
+        self._last_edit = -1e9
+        self._row_rays = (None, None)            # (key, LineSet) of the row / column mode
         self.progressive = ProgressiveRenderer()
         self.orbit = OrbitCamera(target=(0, 0, 0), distance=10, yaw_deg=DEFAULT_YAW, pitch_deg=DEFAULT_PITCH)
         self._ctx = None
@@ -94,6 +98,7 @@ class Viewer:
         self._image_tex = None
         self._watch = None
         self.scene = None
+        self.initial_scene = scene                # what "Reset all" returns to
         self.set_scene(scene, remember=False, refit=True)
         # The first click would otherwise load (on a new machine: compile) the ray-tree kernel.
         # It is not a parallel kernel, so loading it beside the image worker is safe.
@@ -104,7 +109,7 @@ class Viewer:
     def set_scene(self, scene: tracer.Scene, remember: bool = True, refit: bool = False) -> None:
         """Take a new scene (or an edit of this one): restart the image, retrace the pixel."""
         if remember and self.scene is not None:
-            self.undo_stack.append(self.scene)
+            self.undo_stack = self.undo_stack[-(UNDO_LIMIT - 1):] + [self.scene]
             self.redo_stack.clear()
         self.scene = scene
         self.center, self.radius = scene_extent(scene)
@@ -120,9 +125,16 @@ class Viewer:
         self._watch_file()
 
     def edit(self, make) -> None:
-        """Apply ``make(scene) -> scene``; a refused edit keeps the last valid scene and says why."""
+        """Apply ``make(scene) -> scene``; a refused edit keeps the last valid scene and says why.
+
+        Edits less than EDIT_MERGE_SECONDS apart (a slider being dragged) make one undo step.
+        """
         try:
-            self.set_scene(make(self.scene))
+            scene = make(self.scene)
+            now = time.monotonic()
+            merge = now - self._last_edit < EDIT_MERGE_SECONDS and bool(self.undo_stack)
+            self.set_scene(scene, remember=not merge)
+            self._last_edit = now
             self.message = ""
         except (CameraError, SceneError, ValueError) as error:
             self.message = str(error)
@@ -169,7 +181,8 @@ class Viewer:
 
     def open_scene(self, path) -> None:
         try:
-            self.set_scene(tracer.load_scene(path), refit=True)
+            self.initial_scene = tracer.load_scene(path)
+            self.set_scene(self.initial_scene, refit=True)
             self.message = ""
             self.status = f"opened {path}"
         except SceneError as error:
@@ -273,7 +286,10 @@ class Viewer:
             parts.append(tree_lines(self.tree, self.scene, self.radius, self.theme, frozenset(self.show),
                                     self.min_weight, self.hovered if self.hovered is not None else self.selected_ray))
         if self.pixel is not None and self.line_mode != "pixel":
-            parts.append(panels.row_or_column_rays(self))
+            key = (id(self.scene), self.pixel, self.line_mode, self.theme)
+            if self._row_rays[0] != key:                 # hovering must not re-trace 64 pixels
+                self._row_rays = (key, panels.row_or_column_rays(self))
+            parts.append(self._row_rays[1])
         return LineSet.join(parts)
 
     def _scene_pane(self) -> None:

@@ -86,8 +86,7 @@ def menu_bar(v) -> None:
         if imgui.menu_item("Redo", "Ctrl+Y", False, bool(v.redo_stack))[0]:
             v.redo()
         if imgui.menu_item("Reset all", "", False)[0]:
-            first = v.undo_stack[0] if v.undo_stack else v.scene
-            v.set_scene(first, refit=True)
+            v.set_scene(v.initial_scene, refit=True)
             v.select_pixel(None)
         imgui.end_menu()
     if imgui.menu_item("Help (?)", "", v.show_help)[0]:
