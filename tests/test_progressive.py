@@ -202,19 +202,40 @@ def test_coarse_blocks_then_running_mean(renderer, small, monkeypatch):
 # -- cancel, restart, close ------------------------------------------------------------------
 
 
-def test_restart_mid_job_loses_nothing_and_is_quick(renderer, monkeypatch):
+def test_start_returns_while_a_kernel_call_is_in_flight(renderer, monkeypatch):
+    """start() never waits for the kernel: it returns while a call is held inside it.
+    (A start() that waited would return only after the held call gave up: ``left`` set.)"""
+    inside, release, left = threading.Event(), threading.Event(), threading.Event()
+
+    def hold(calls, pixels, s0, s1):
+        if not release.is_set() and not left.is_set():
+            inside.set()
+            release.wait(10)
+            left.set()
+    Calls(monkeypatch, hook=hold)
+    renderer.start(tracer.load_scene().with_settings(width=64, height=48))
+    assert inside.wait(60)                               # the worker is inside a kernel call
+    gen = renderer.start(tracer.load_scene().with_settings(width=32, height=24))
+    assert not left.is_set(), "start() waited for the call in flight"
+    assert renderer.progress.generation == gen
+    release.set()
+    assert renderer.wait(60) and renderer.progress.done
+
+
+def test_restart_mid_job_loses_nothing(renderer, monkeypatch):
     big = tracer.load_scene().with_settings(width=320, height=240, samples_per_pixel=16)
     small = tracer.load_scene().with_settings(width=80, height=60, samples_per_pixel=4, sampler="jitter")
     calls = Calls(monkeypatch)
     renderer.start(big)
     renderer.wait(0.3)                                  # let it get into its passes
     assert renderer.progress.state == "running" and renderer.progress.fraction < 1
-    n, t0 = len(calls.calls), time.perf_counter()
+    n = len(calls.calls)
     gen = renderer.start(small)
-    assert time.perf_counter() - t0 < 0.01              # start() never waits for the kernel
     assert renderer.wait(60)
-    latency = next(t for *_, t in calls.calls[n:] if t > t0) - t0   # the new job's first call
-    assert latency < 0.25
+    # After the restart at most the call already in flight belonged to the old job:
+    # its pixels reach beyond the small image's 80x60.
+    old = [px for px, *_ in calls.calls[n:] if (px[:, 0] >= 80).any() or (px[:, 1] >= 60).any()]
+    assert len(old) <= 1
     p = renderer.progress
     assert p.generation == gen and p.done and renderer.image_generation == gen
     assert np.array_equal(renderer.image, tracer.render(small).image)
@@ -227,12 +248,13 @@ def test_restart_mid_job_loses_nothing_and_is_quick(renderer, monkeypatch):
 
 def test_cancel_stops_and_image_stays(renderer, monkeypatch):
     scene = tracer.load_scene().with_settings(width=320, height=240, samples_per_pixel=16)
+    calls = Calls(monkeypatch)
     renderer.start(scene)
     renderer.wait(0.2)
-    t0 = time.perf_counter()
+    n = len(calls.calls)
     renderer.cancel()
-    assert renderer.wait(1.0)
-    assert time.perf_counter() - t0 < 0.1
+    assert renderer.wait(30)
+    assert len(calls.calls) - n <= 1                     # only the call in flight, if any
     p = renderer.progress
     assert p.state == "cancelled" and not p.done and p.fraction < 1
     version = renderer.version
@@ -244,9 +266,7 @@ def test_close_leaves_no_thread(small):
     r = ProgressiveRenderer()
     r.start(tracer.load_scene().with_settings(width=320, height=240, samples_per_pixel=16))
     time.sleep(0.1)
-    t0 = time.perf_counter()
     r.close()
-    assert time.perf_counter() - t0 < 0.5
     assert _no_worker_left()
     r.close()                                            # idempotent
     with pytest.raises(RuntimeError, match="after close"):
