@@ -85,13 +85,25 @@ def test_bad_arguments_exit_2_with_one_line(tmp_path, args, message):
     assert message in run.stderr and run.stderr.count("\n") == 1 and "Traceback" not in run.stderr
 
 
-def test_deep_trees_print_as_json():
-    """A ray trapped in a glass ball for 1500 bounces still prints (json nests per level)."""
-    scene = tracer.parse_scene({
-        "camera": {"window": [-1, 1, -1, 1], "eye": [0, 0, -0.9]}, "image": {"width": 3, "height": 3},
-        "render": {"max_depth": 1500}, "material": {"g": {"ka": 0, "kd": 0, "ks": 0, "kt": 1, "ior": 1.5}},
-        "object": [{"shape": "sphere", "radius": 1, "material": "g"}]})
-    assert len(list(tracer.trace_pixel(scene, 2, 0).walk())) == 1501
+def test_deep_trees_print_as_json(tmp_path):
+    """A ray trapped in a glass ball for 1500 bounces: `inspect --json` still prints it
+    (json's indenting encoder recurses per level, past Python's default limit)."""
+    scene = tmp_path / "trapped.toml"
+    scene.write_text(
+        "[camera]\nwindow = [-1, 1, -1, 1]\neye = [0, 0, -0.9]\n[image]\nwidth = 3\nheight = 3\n"
+        "[render]\nmax_depth = 1500\n[material.g]\nka = 0\nkd = 0\nks = 0\nkt = 1\nior = 1.5\n"
+        "[[object]]\nshape = 'sphere'\nradius = 1\nmaterial = 'g'\n")
+    run = raytree("inspect", scene, "--pixel", 2, 0, "--json")
+    assert run.returncode == 0, run.stderr[-500:]
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(10_000)                       # a reader of so deep a tree needs it too
+    try:
+        ray, depth = json.loads(run.stdout)["samples"][0], 0
+    finally:
+        sys.setrecursionlimit(limit)
+    while ray["children"]:
+        ray, depth = ray["children"][0], depth + 1
+    assert depth == 1500 and ray["stop"] == "depth"
 
 
 def test_import_tracer_loads_no_gl_window_gui_or_vtk_and_no_numba():
