@@ -85,6 +85,19 @@ def test_bad_arguments_exit_2_with_one_line(tmp_path, args, message):
     assert message in run.stderr and run.stderr.count("\n") == 1 and "Traceback" not in run.stderr
 
 
+def test_a_bad_output_path_is_refused_before_any_tracing(tmp_path, monkeypatch, capsys):
+    import tracer.cli
+    import tracer.tracing
+
+    def no_render(*args, **kwargs):
+        raise AssertionError("rendered before checking the output path")
+    monkeypatch.setattr(tracer.tracing, "render", no_render)
+    assert tracer.cli.main(["render", "-o", str(tmp_path / "missing" / "x.png")]) == 2
+    assert tracer.cli.main(["render", "-o", str(tmp_path / "x.jpg")]) == 2
+    err = capsys.readouterr().err
+    assert "does not exist" in err and "must end in .png or .npy" in err
+
+
 def test_deep_trees_print_as_json(tmp_path):
     """A ray trapped in a glass ball for 1500 bounces: `inspect --json` still prints it
     (json's indenting encoder recurses per level, past Python's default limit)."""

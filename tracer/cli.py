@@ -13,11 +13,10 @@ import importlib.util
 import json
 import os
 import sys
-from pathlib import Path
 
 from tracer.camera import CameraError
 from tracer.loader import SceneError, load_scene
-from tracer.output import OutputError, write_image
+from tracer.output import OutputError, check_output, write_image
 
 
 class UsageError(Exception):
@@ -94,9 +93,7 @@ def cmd_render(args) -> int:
     from tracer.tracing import render  # noqa: PLC0415
 
     scene = _scene(args)
-    output = Path(args.output)
-    if output.suffix.lower() not in (".png", ".npy"):
-        raise UsageError(f"raytree render: output must end in .png or .npy, got '{args.output}'")
+    output = check_output(args.output)          # before the render, not after it
     result = render(scene, progress=_progress())
     write_image(output, result.image, scene.render.gamma)
     if args.stats:

@@ -26,14 +26,19 @@ def to_8bit(image: np.ndarray, gamma: float | None = None) -> np.ndarray:
     return np.rint(255.0 * x).astype(np.uint8)
 
 
-def write_image(path: str | Path, image: np.ndarray, gamma: float | None = None) -> Path:
+def check_output(path: str | Path) -> Path:
+    """Refuse an output path that cannot be written, before any work is spent on it."""
     path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in FORMATS:
+    if path.suffix.lower() not in FORMATS:
         raise OutputError(f"{path}: output must end in .png or .npy, got '{path.suffix or path.name}'")
     if not path.parent.is_dir():
         raise OutputError(f"{path}: the folder {path.parent} does not exist")
-    if suffix == ".npy":
+    return path
+
+
+def write_image(path: str | Path, image: np.ndarray, gamma: float | None = None) -> Path:
+    path = check_output(path)
+    if path.suffix.lower() == ".npy":
         np.save(path, np.asarray(image, dtype=np.float64))
     else:
         from PIL import Image  # noqa: PLC0415 -- only when a PNG is written
