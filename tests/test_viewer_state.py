@@ -1,5 +1,6 @@
 """The viewer's state without GL: edits, refusals, undo/redo, selection, reload on change."""
 
+import dataclasses
 import time
 
 import numpy as np
@@ -25,6 +26,17 @@ def test_a_degenerate_camera_keeps_the_last_valid_view_and_says_why(viewer):
     assert "parallel" in viewer.message and "up" in viewer.message
     viewer.edit(lambda s: _with_camera(s, vrp=(0.0, 1.5, 3.0)))
     assert viewer.message == "" and viewer.scene.camera.vrp == (0.0, 1.5, 3.0)
+
+
+def test_only_what_an_edit_touches_is_rebuilt(viewer):
+    viewer._geometry_dirty = viewer._frame_dirty = False
+    viewer.edit(lambda s: s.with_settings(max_depth=2))
+    assert not viewer._geometry_dirty and not viewer._frame_dirty      # no mesh, no frame lines
+    viewer.edit(lambda s: _with_camera(s, vrp=(0.0, 1.2, 3.0)))
+    assert not viewer._geometry_dirty and viewer._frame_dirty
+    viewer._frame_dirty = False
+    viewer.edit(lambda s: dataclasses.replace(s, lights=s.lights[:1]))
+    assert viewer._geometry_dirty and viewer._frame_dirty
 
 
 def test_undo_and_redo_walk_the_edits(viewer):

@@ -14,7 +14,6 @@ import time
 from pathlib import Path
 
 import moderngl
-import numpy as np
 from imgui_bundle import imgui
 
 import tracer
@@ -95,7 +94,7 @@ class Viewer:
         self.orbit = OrbitCamera(target=(0, 0, 0), distance=10, yaw_deg=DEFAULT_YAW, pitch_deg=DEFAULT_PITCH)
         self._ctx = None
         self._image_version = -1
-        self._image_tex = None
+        self._geometry_dirty = self._frame_dirty = True
         self._watch = None
         self.scene = None
         self.initial_scene = scene                # what "Reset all" returns to
@@ -108,10 +107,17 @@ class Viewer:
 
     def set_scene(self, scene: tracer.Scene, remember: bool = True, refit: bool = False) -> None:
         """Take a new scene (or an edit of this one): restart the image, retrace the pixel."""
-        if remember and self.scene is not None:
-            self.undo_stack = self.undo_stack[-(UNDO_LIMIT - 1):] + [self.scene]
+        previous = self.scene
+        if remember and previous is not None:
+            self.undo_stack = self.undo_stack[-(UNDO_LIMIT - 1):] + [previous]
             self.redo_stack.clear()
         self.scene = scene
+        # Edits keep the parts they do not touch (dataclasses.replace), so identity says
+        # what changed: a render setting rebuilds no mesh, a camera edit only the frame.
+        self._geometry_dirty |= previous is None or any(
+            getattr(previous, part) is not getattr(scene, part) for part in ("objects", "materials", "lights"))
+        self._frame_dirty |= self._geometry_dirty or previous.camera is not scene.camera \
+            or previous.image != scene.image
         self.center, self.radius = scene_extent(scene)
         if refit:
             self.reset_view()
@@ -120,7 +126,6 @@ class Viewer:
             self.pixel = (min(self.pixel[0], w - 1), min(self.pixel[1], h - 1))
         self.progressive.start(scene)
         self._image_version = -1
-        self._geometry_dirty = True
         self._retrace()
         self._watch_file()
 
@@ -212,8 +217,6 @@ class Viewer:
         self.progressive.close()
         if self._ctx is not None:
             self.renderer.release()
-            if self._image_tex is not None:
-                self._image_tex.release()
             self._ctx = None
 
     # ---- the frame -----------------------------------------------------------------------
@@ -223,7 +226,7 @@ class Viewer:
         if ctx is not self._ctx:
             self._ctx = ctx
             self.renderer = SceneRenderer(ctx)
-            self._geometry_dirty = self._lines_dirty = True
+            self._geometry_dirty = self._frame_dirty = self._lines_dirty = True
         io = imgui.get_io()
         scale = io.display_framebuffer_scale.x or 1.0
         imgui.get_style().font_scale_main = self.font_scale
@@ -254,23 +257,18 @@ class Viewer:
             return
         self._image_version = version
         rgb = to_8bit(image, self.scene.render.gamma)
-        h, w = rgb.shape[:2]
-        if self._image_tex is None or self._image_tex.size != (w, h):
-            if self._image_tex is not None:
-                self._image_tex.release()
-            self._image_tex = self._ctx.texture((w, h), 3)
-            self._image_tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        self._image_tex.write(np.ascontiguousarray(rgb[::-1]).tobytes())
         self.renderer.set_window_image(rgb, self.scene.camera.window_corners_world())
 
     def _draw_scene(self, width: int, height: int, scale: float) -> None:
         if self._geometry_dirty:
             self.renderer.set_scene(self.scene)
+            self._geometry_dirty = False
+        if self._frame_dirty:
             frame, self.frame_labels = frame_lines(self.scene, self.radius, self.theme)
             self.renderer.set_lines("frame", frame)
             positions, colors, self.marker_labels = lights_and_eye(self.scene, self.theme)
             self.renderer.set_points("markers", positions, colors, 10.0)
-            self._geometry_dirty = False
+            self._frame_dirty = False
         if self._lines_dirty:
             self.renderer.set_lines("rays", self.ray_lines(), see_through=True)
             self._lines_dirty = False
@@ -328,9 +326,10 @@ class Viewer:
         pane = (avail.x, max(avail.y - bar, 1))
         W, H = self.scene.image.width, self.scene.image.height
         x0, y0, s = fit_image(pane[0], pane[1], W, H)
-        if self._image_tex is not None:
+        texture = self.renderer.window_texture if self._ctx is not None else None
+        if texture is not None:
             imgui.set_cursor_screen_pos((origin.x + x0, origin.y + y0))
-            imgui.image(imgui.ImTextureRef(self._image_tex.glo), (W * s, H * s), uv0=(0, 1), uv1=(1, 0))
+            imgui.image(imgui.ImTextureRef(texture.glo), (W * s, H * s))   # row 0 at the top
             if imgui.is_item_hovered():
                 mouse = imgui.get_mouse_pos()
                 hit = pane_to_pixel(mouse.x, mouse.y, (origin.x, origin.y), pane, (W, H))

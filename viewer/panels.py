@@ -125,7 +125,7 @@ def open_dialog(v) -> None:
 def set_theme(v, theme: str) -> None:
     v.theme = theme
     (imgui.style_colors_light if theme == "light" else imgui.style_colors_dark)()
-    v._geometry_dirty = v._lines_dirty = True
+    v._frame_dirty = v._lines_dirty = True
 
 
 def save_session_now(v) -> None:

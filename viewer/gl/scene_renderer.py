@@ -212,6 +212,11 @@ class SceneRenderer:
         vertices = np.hstack([np.asarray(corners, np.float64).reshape(4, 3), uv])[[0, 1, 3, 2]]
         self.window["vbo"].write(vertices.astype("f4").tobytes())
 
+    @property
+    def window_texture(self) -> moderngl.Texture | None:
+        """The image shown on the window (RGBA8, row 0 = top): the image pane shows it too."""
+        return self.window["texture"] if self.window is not None else None
+
     def clear_window_image(self) -> None:
         if self.window is not None:
             self._release(self.window)
