@@ -44,7 +44,6 @@ def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
     for k, obj in enumerate(scene.objects):
         shape = obj.shape
         obj_i[k, L.O_KIND] = L.SHAPE_CODES[obj.kind]
-        obj_i[k, L.O_MATERIAL] = k
         mat[k] = _material_row(scene.material_of(obj))
         forward = obj.transform.array if obj.transform is not None else np.eye(4)
         obj_i[k, L.O_TRANSFORMED] = obj.transform is not None
