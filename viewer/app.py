@@ -118,7 +118,8 @@ class Viewer:
             getattr(previous, part) is not getattr(scene, part) for part in ("objects", "materials", "lights"))
         self._frame_dirty |= self._geometry_dirty or previous.camera is not scene.camera \
             or previous.image != scene.image
-        self.center, self.radius = scene_extent(scene)
+        if self._frame_dirty:                   # bounding the objects builds their meshes
+            self.center, self.radius = scene_extent(scene)
         if refit:
             self.reset_view()
         if self.pixel is not None:
