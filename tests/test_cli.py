@@ -14,7 +14,7 @@ SMALL = ["--width", "40", "--height", "30"]
 
 
 def raytree(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "tracer.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "viewer.cli", *map(str, args)],
                           capture_output=True, text=True, cwd=cwd)
 
 

@@ -17,7 +17,7 @@ import pytest
 import tracer
 from tracer import tracing
 from tracer.pack import pack
-from viewer.progressive import COARSE_BLOCK, BatchSizer, ProgressiveRenderer, pass_pixels, plan_passes
+from tracer.progressive import COARSE_BLOCK, BatchSizer, ProgressiveRenderer, pass_pixels, plan_passes
 
 WORKER = "raytree-progressive"
 
@@ -225,12 +225,19 @@ def test_start_returns_while_a_kernel_call_is_in_flight(renderer, monkeypatch):
 def test_restart_mid_job_loses_nothing(renderer, monkeypatch):
     big = tracer.load_scene().with_settings(width=320, height=240, samples_per_pixel=16)
     small = tracer.load_scene().with_settings(width=80, height=60, samples_per_pixel=4, sampler="jitter")
-    calls = Calls(monkeypatch)
+    inside, release = threading.Event(), threading.Event()
+
+    def hold(calls, pixels, s0, s1):                    # the big job's third call waits for the test
+        if len(calls.calls) == 3 and not release.is_set():
+            inside.set()
+            release.wait(10)
+    calls = Calls(monkeypatch, hook=hold)
     renderer.start(big)
-    renderer.wait(0.3)                                  # let it get into its passes
+    assert inside.wait(60)                              # the job is into its passes, not finished
     assert renderer.progress.state == "running" and renderer.progress.fraction < 1
     n = len(calls.calls)
     gen = renderer.start(small)
+    release.set()
     assert renderer.wait(60)
     # After the restart at most the call already in flight belonged to the old job:
     # its pixels reach beyond the small image's 80x60.

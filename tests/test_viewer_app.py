@@ -64,19 +64,19 @@ def test_a_selected_pixel_draws_its_ray_tree_in_3d(snapshots):
 
 
 def test_snapshot_command_writes_a_png(tmp_path):
-    run = subprocess.run([sys.executable, "-m", "tracer.cli", "snapshot", str(tracer.DEFAULT_SCENE), "-o",
+    run = subprocess.run([sys.executable, "-m", "viewer.cli", "snapshot", str(tracer.DEFAULT_SCENE), "-o",
                           str(tmp_path), "--size", "800x450", "--pixel", "5", "6"], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     from PIL import Image
     assert Image.open(tmp_path / "whitted.png").size == (800, 450)
-    bad = subprocess.run([sys.executable, "-m", "tracer.cli", "snapshot", str(tracer.DEFAULT_SCENE), "-o",
+    bad = subprocess.run([sys.executable, "-m", "viewer.cli", "snapshot", str(tracer.DEFAULT_SCENE), "-o",
                           str(tmp_path), "--pixel", "999", "0"], capture_output=True, text=True)
     assert bad.returncode == 2 and "outside the 320x240 image" in bad.stderr
 
 
 def test_view_without_a_display_says_so():
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    run = subprocess.run([sys.executable, "-m", "tracer.cli", "view"], capture_output=True, text=True, env=env)
+    run = subprocess.run([sys.executable, "-m", "viewer.cli", "view"], capture_output=True, text=True, env=env)
     assert run.returncode == 2 and "no display" in run.stderr and "Traceback" not in run.stderr
 
 
@@ -92,7 +92,7 @@ def test_the_window_opens_and_a_click_shows_the_ray_tree(xvfb_display, tmp_path)
     shot = tmp_path / "window.png"
     lay = layout_for(1280, 720)
     sky = (np.array([0.35, 0.6, 0.95]) * 255).round()
-    proc = subprocess.Popen([sys.executable, "-m", "tracer.cli", "view", "--size", "1280x720",
+    proc = subprocess.Popen([sys.executable, "-m", "viewer.cli", "view", "--size", "1280x720",
                              "--seconds", "240", "--screenshot", str(shot)],
                             cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

@@ -1,15 +1,13 @@
-"""The ``raytree`` command (shared/spec/cli.md).
+"""The headless commands ``raytree render`` and ``raytree inspect`` (docs/cli.md).
 
-``render`` and ``inspect`` live here and need no display. The commands that
-open a window or draw offscreen (``view``, ``snapshot``, ``lesson``) belong to
-the viewer package, which this module imports only when one of them is asked
-for, so the tracer itself never loads GL, a window or a GUI.
+They need no display and load no GL, window or GUI module. The ``raytree``
+command itself is :func:`viewer.cli.main`, which hands these two to
+:func:`main` here; ``python -m tracer.cli render ...`` runs them directly.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import os
 import sys
@@ -23,7 +21,9 @@ class UsageError(Exception):
     """A bad command line: reported in one line, exit status 2."""
 
 
-class _Parser(argparse.ArgumentParser):
+class Parser(argparse.ArgumentParser):
+    """argparse that reports a bad command line as one :class:`UsageError` line (exit 2)."""
+
     def error(self, message):
         raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
 
@@ -37,12 +37,8 @@ def _add_overrides(p: argparse.ArgumentParser):
     g.add_argument("--min-contribution", type=float, help="stop rays whose weight falls below this")
 
 
-def _parser() -> argparse.ArgumentParser:
-    top = _Parser(prog="raytree", description=(
-        "Teaching visualiser for viewing and recursive (Whitted) ray tracing. "
-        "With no command: the main job on the built-in Whitted 1980 scene."))
-    sub = top.add_subparsers(dest="command", parser_class=_Parser)
-
+def add_commands(sub) -> None:
+    """Add ``render`` and ``inspect`` to the sub-command parsers ``sub``."""
     r = sub.add_parser("render", help="trace a whole image headless (PNG or .npy)",
                        description="Trace a whole image. .npy holds the linear float64 values; "
                                    ".png clamps to [0, 1] and stores round(255x).")
@@ -60,12 +56,11 @@ def _parser() -> argparse.ArgumentParser:
     i.add_argument("--json", action="store_true", help="print the ray-tree JSON instead of text")
     _add_overrides(i)
 
-    for name, text in (("view", "the interactive viewer (GLFW window)"),
-                       ("snapshot", "offscreen pictures of the viewer frame"),
-                       ("lesson", "list or open the scripted lessons"),
-                       ("bench", "the speed-against-error report")):
-        v = sub.add_parser(name, help=text, add_help=False)
-        v.add_argument("rest", nargs=argparse.REMAINDER)
+
+
+def _parser() -> argparse.ArgumentParser:
+    top = Parser(prog="raytree", description="Trace images and ray trees headless.")
+    add_commands(top.add_subparsers(dest="command", parser_class=Parser, required=True))
     return top
 
 
@@ -121,24 +116,14 @@ def cmd_inspect(args) -> int:
     return 0
 
 
-def _viewer_command(name: str, argv: list[str]) -> int:
-    if importlib.util.find_spec("viewer.cli") is None:
-        raise UsageError(f"raytree {name}: the viewer is not part of this installation yet; "
-                         "`raytree render` and `raytree inspect` work without it")
-    from viewer.cli import main as viewer_main  # noqa: PLC0415 -- GL only for these commands
-
-    return viewer_main(name, argv)
+COMMANDS = {"render": cmd_render, "inspect": cmd_inspect}
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
+def run(command, *args) -> int:
+    """Run ``command(*args)`` as the command line does: a refusal is one line on stderr
+    and exit status 2, never a traceback."""
     try:
-        if not argv:
-            return _main_job()
-        if argv[0] in ("view", "snapshot", "lesson", "bench"):
-            return _viewer_command(argv[0], argv[1:])
-        args = _parser().parse_args(argv)
-        return {"render": cmd_render, "inspect": cmd_inspect}[args.command](args)
+        return command(*args)
     except (SceneError, CameraError, OutputError, UsageError) as error:
         print(error if str(error).startswith("raytree") else f"raytree: {error}", file=sys.stderr)
         return 2
@@ -150,14 +135,15 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
 
-def _main_job() -> int:
-    """No arguments: the viewer on the built-in Whitted scene."""
-    return _viewer_command("view", [])
+def main(argv: list[str] | None = None) -> int:
+    """``raytree render`` / ``raytree inspect`` from ``argv`` (default: sys.argv[1:])."""
+    argv = sys.argv[1:] if argv is None else argv
+
+    def dispatch():
+        args = _parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    return run(dispatch)
 
 
 if __name__ == "__main__":
-    # Run as `python -m tracer.cli`: use the importable module's main, so the error
-    # classes the viewer raises (tracer.cli.UsageError) are the ones caught here.
-    from tracer.cli import main as _main
-
-    sys.exit(_main())
+    sys.exit(main())

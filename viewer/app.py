@@ -27,7 +27,7 @@ from viewer.lines import LineSet
 from viewer.orbit import OrbitCamera, view_from_eye
 from viewer.overlay import frame_lines, lights_and_eye, numbered, tree_lines
 from viewer.picking import fit_image, pane_to_pixel, pixel_to_pane, step_pixel
-from viewer.progressive import ProgressiveRenderer
+from tracer.progressive import ProgressiveRenderer
 from viewer.style import BACKGROUND
 
 MENU_HEIGHT = 22.0   # points

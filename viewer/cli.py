@@ -1,6 +1,8 @@
-"""``raytree view`` (a GLFW window) and ``raytree snapshot`` (the same frame through EGL).
+"""The ``raytree`` command: ``view`` (a GLFW window), ``snapshot`` (the same frame through
+EGL), and the tracer's headless ``render`` and ``inspect`` (docs/cli.md).
 
-Called by :func:`tracer.cli.main` for the commands that need GL.
+GL, the window and the GUI are imported only inside the commands that draw, so
+``raytree render`` and ``raytree inspect`` load none of them.
 """
 
 from __future__ import annotations
@@ -12,7 +14,8 @@ import time
 from pathlib import Path
 
 import tracer
-from tracer.cli import UsageError, _Parser
+from tracer import cli as tracer_cli
+from tracer.cli import Parser, UsageError
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -34,7 +37,7 @@ def _scene(name: str | None) -> tracer.Scene:
 
 
 def view(argv: list[str]) -> int:
-    p = _Parser(prog="raytree view", description="The interactive viewer (GLFW window).")
+    p = Parser(prog="raytree view", description="The interactive viewer (GLFW window).")
     p.add_argument("scene", nargs="?", help="scene file (TOML); default: the built-in Whitted scene")
     p.add_argument("--size", type=_size, default=(1600, 900), help="window size WxH (default 1600x900)")
     p.add_argument("--pixel", nargs=2, type=int, metavar=("I", "J"), help="select this pixel first")
@@ -84,7 +87,7 @@ def view(argv: list[str]) -> int:
 
 
 def snapshot(argv: list[str]) -> int:
-    p = _Parser(prog="raytree snapshot",
+    p = Parser(prog="raytree snapshot",
                 description="Offscreen (EGL) picture of the whole viewer frame, as PNG; no display needed.")
     p.add_argument("scene", help="scene file (TOML)")
     p.add_argument("-o", "--output", required=True, help="folder for the PNG(s)")
@@ -125,10 +128,43 @@ def take_snapshot(scene: tracer.Scene, path, size=(1600, 900), pixel=None, view_
             viewer.close()
 
 
-def main(name: str, argv: list[str]) -> int:
-    if name == "view":
-        return view(argv)
-    if name == "snapshot":
-        return snapshot(argv)
+VIEWER_COMMANDS = {"view": view, "snapshot": snapshot}
+NOT_YET = {"lesson": "list or open the scripted lessons", "bench": "the speed-against-error report"}
+
+
+def _help() -> str:
+    top = Parser(prog="raytree", description=(
+        "Teaching visualiser for viewing and recursive (Whitted) ray tracing. "
+        "With no command: the viewer on the built-in Whitted 1980 scene."))
+    sub = top.add_subparsers(dest="command", parser_class=Parser)
+    sub.add_parser("view", help="the interactive viewer (GLFW window)", add_help=False)
+    sub.add_parser("snapshot", help="offscreen (EGL) pictures of the viewer frame", add_help=False)
+    tracer_cli.add_commands(sub)
+    for name, text in NOT_YET.items():
+        sub.add_parser(name, help=f"{text} (not part of this installation yet)", add_help=False)
+    return top.format_help()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``raytree [COMMAND ...]``; no command opens the viewer on the built-in scene."""
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv:
+        return tracer_cli.run(view, [])
+    name, rest = argv[0], argv[1:]
+    if name in VIEWER_COMMANDS:
+        return tracer_cli.run(VIEWER_COMMANDS[name], rest)
+    if name in NOT_YET:
+        return tracer_cli.run(_not_yet, name)
+    if name in ("-h", "--help"):
+        print(_help())
+        return 0
+    return tracer_cli.main(argv)
+
+
+def _not_yet(name: str) -> int:
     raise UsageError(f"raytree {name}: not part of this installation yet "
                      "(`raytree view`, `snapshot`, `render` and `inspect` are)")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
