@@ -7,7 +7,8 @@ import tracer
 from viewer.diagram import layout
 from viewer.explain import formula_lines, recompute
 from viewer.overlay import numbered
-from viewer.session import load_session, save_session, scene_to_dict
+from tracer.writer import scene_to_dict
+from viewer.session import load_session, save_session
 
 
 @pytest.mark.parametrize("pixel", [(100, 150), (200, 120), (160, 230), (10, 10)])
