@@ -16,7 +16,8 @@ import time
 import numpy as np
 from numba import njit
 
-from tracer.kernel.shapes import sphere_roots, triangle_hit
+from tracer.shapes.sphere import roots as sphere_roots
+from tracer.shapes.triangle import watertight as triangle_hit
 from tracer.kernel.vec import OPTIONS, cross, dot, sub
 
 O = {k: v for k, v in OPTIONS.items() if k != "cache"}

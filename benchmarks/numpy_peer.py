@@ -21,7 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from tracer.layout import OFFSET_SCALE
-from tracer.scene import Box, Material, Plane, Scene, Sphere, Triangle
+from tracer.scene import Material, Scene
+from tracer.shapes.box import Box
+from tracer.shapes.plane import Plane
+from tracer.shapes.sphere import Sphere
+from tracer.shapes.triangle import Triangle
 
 INF = np.inf
 

@@ -1,8 +1,10 @@
 """The command line of spec/cli.md: render (PNG, .npy, --stats, overrides) and inspect."""
 
+import ast
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +13,7 @@ from PIL import Image
 import tracer
 
 SMALL = ["--width", "40", "--height", "30"]
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def raytree(*args, cwd=None):
@@ -119,10 +122,44 @@ def test_deep_trees_print_as_json(tmp_path):
     assert depth == 1500 and ray["stop"] == "depth"
 
 
-def test_import_tracer_loads_no_gl_window_gui_or_vtk_and_no_numba():
-    code = ("import sys, tracer; tracer.load_scene(); "
-            "print(' '.join(m for m in ('numba', 'moderngl', 'glfw', 'imgui_bundle', 'pyvista', 'vtk', 'OpenGL') "
-            "if m in sys.modules))")
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+GUI_MODULES = ("moderngl", "glfw", "imgui_bundle", "OpenGL", "viewer", "lessons")
+
+
+def loaded(code: str, names) -> list[str]:
+    """Which of ``names`` a fresh interpreter has imported after running ``code``."""
+    probe = f"import sys\n{code}\nprint(' '.join(m for m in {tuple(names)!r} if m in sys.modules))"
+    run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=ROOT)
     assert run.returncode == 0, run.stderr
-    assert run.stdout.strip() == ""
+    return run.stdout.split()
+
+
+def test_import_tracer_is_light_and_a_scene_loads_no_gui_or_vtk():
+    assert loaded("import tracer", ("numba", "pyvista", "vtk") + GUI_MODULES) == []
+    # a shape module carries its kernel code, so loading a scene may bring numba, nothing heavier
+    assert loaded("import tracer; tracer.load_scene()", ("pyvista", "vtk") + GUI_MODULES) == []
+
+
+def test_render_and_inspect_through_the_raytree_command_load_no_gl(tmp_path):
+    for argv in (["render", "-o", str(tmp_path / "x.png"), "--width", "8", "--height", "6"],
+                 ["inspect", "--pixel", "3", "2"]):
+        code = f"import contextlib, io, viewer.cli\nwith contextlib.redirect_stdout(io.StringIO()):\n    assert viewer.cli.main({argv!r}) == 0"
+        assert loaded(code, ("moderngl", "glfw", "imgui_bundle", "OpenGL", "pyvista", "vtk")) == []
+
+
+def test_the_tracer_imports_nothing_of_the_viewer_the_lessons_or_gl():
+    """Read every import statement under tracer/ (lazy ones inside functions too): no viewer,
+    lessons, GL, window or GUI module; VTK (pyvista) only where a mesh file is read."""
+    forbidden = ("viewer", "lessons", "moderngl", "glfw", "imgui_bundle", "OpenGL")
+    found, vtk = [], []
+    for path in sorted((ROOT / "tracer").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            for name in names:
+                top = name.split(".")[0]
+                if top in forbidden:
+                    found.append(f"{path.relative_to(ROOT)}: {name}")
+                if top in ("pyvista", "vtk"):
+                    vtk.append(str(path.relative_to(ROOT)))
+    assert found == []
+    assert vtk == ["tracer/shapes/mesh.py"]

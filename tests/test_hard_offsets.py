@@ -12,7 +12,8 @@ import pytest
 
 import tracer
 from tracer.kernel.shade import offset_size, spawn
-from tracer.kernel.shapes import first_hit, sphere_roots, surface
+from tracer.kernel.dispatch import first_hit, surface
+from tracer.shapes.sphere import roots as sphere_roots
 from tracer.pack import pack
 
 from conftest import AXIS_CAMERA, make_scene
@@ -64,7 +65,7 @@ def primary_rays(scene, dtype=np.float64):
 
 def geometry(scene, dtype=np.float64):
     ground, ball = scene.objects[0].shape, scene.objects[1].shape
-    q = np.array(ground.point) if isinstance(ground, tracer.scene.Plane) else np.asarray(ground.vertices).mean(0)
+    q = np.array(ground.point) if ground.kind == "plane" else np.asarray(ground.vertices).mean(0)
     return (q.astype(dtype), FLOOR_N.astype(dtype),
             np.array(ball.center, dtype), dtype(ball.radius), np.array(scene.lights[0].position, dtype))
 

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 import tracer
 from tracer.kernel.shade import offset_size, reflect, refract, spawn
-from tracer.kernel.shapes import first_hit, surface
+from tracer.kernel.dispatch import first_hit, surface
 from tracer.pack import pack
 
 from conftest import make_scene

@@ -11,7 +11,7 @@ import pytest
 import tracer
 from tracer.camera import Camera, CameraError
 from tracer.kernel.shade import offset_size, phong_power, refract, spawn
-from tracer.kernel.shapes import first_hit
+from tracer.kernel.dispatch import first_hit
 from tracer.loader import SceneError
 from tracer.output import to_8bit, write_image
 from tracer.pack import pack

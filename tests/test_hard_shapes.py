@@ -9,7 +9,11 @@ import numpy as np
 import pytest
 
 import tracer
-from tracer.kernel.shapes import box_slabs, first_hit, plane_root, sphere_roots, surface, triangle_hit
+from tracer.kernel.dispatch import first_hit, surface
+from tracer.shapes.box import slabs as box_slabs
+from tracer.shapes.plane import root as plane_root
+from tracer.shapes.sphere import roots as sphere_roots
+from tracer.shapes.triangle import watertight as triangle_hit
 from tracer.loader import SceneError
 from tracer.pack import pack
 

@@ -14,7 +14,12 @@ import numpy as np
 import pytest
 
 from tracer.camera import Camera
-from tracer.scene import Box, Mesh, Plane, SceneObject, Sphere, Transform, Triangle
+from tracer.scene import SceneObject, Transform
+from tracer.shapes.box import Box
+from tracer.shapes.mesh import Mesh
+from tracer.shapes.plane import Plane
+from tracer.shapes.sphere import Sphere
+from tracer.shapes.triangle import Triangle
 from viewer.geometry import object_mesh, scene_extent
 from viewer.orbit import (OrbitCamera, fov_for_window, project, view_from_eye, window_aspect,
                           window_frustum)

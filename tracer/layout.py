@@ -5,17 +5,12 @@ reads them (numba freezes module-level ints as constants), and
 :mod:`tracer.raytree` turns the recorded rows back into a ray tree.
 """
 
-# Shapes (obj_i[:, O_KIND]).
-SPHERE, PLANE, BOX, TRIANGLE, MESH = range(5)
-SHAPE_CODES = {"sphere": SPHERE, "plane": PLANE, "box": BOX, "triangle": TRIANGLE, "mesh": MESH}
-
 # obj_i: per object integers (materials need no index: mat has one row per object).
+#   O_KIND is the shape's code: its index in tracer.shapes.SHAPES.
 O_KIND, O_TRANSFORMED, O_TRI_START, O_TRI_COUNT = range(4)
 OBJ_INT_FIELDS = 4
-# obj_f: per object shape numbers (object space).
-#   sphere: centre (0..2), radius (3); plane: point (0..2), unit normal (3..5);
-#   box, triangle and mesh: bounds min (0..2), max (3..5).
-OBJ_FLOAT_FIELDS = 6
+# obj_f: per object shape numbers (object space), as each shape module's pack() lays them out.
+OBJ_FLOAT_FIELDS = 8
 
 # mat: per material.
 M_COLOR, M_SPECULAR = 0, 3

@@ -1,7 +1,8 @@
 """Scene → the flat float64/int64 arrays that the compiled kernel reads.
 
 Only what the scene uses is packed: no triangle array without triangles, no
-transform work for objects without a transform (``O_TRANSFORMED`` = 0).
+transform work for objects without a transform (``O_TRANSFORMED`` = 0). Each
+shape lays out its own row (its module's ``pack``).
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ from typing import NamedTuple
 import numpy as np
 
 from tracer import layout as L
-from tracer.scene import Box, Plane, Scene, Sphere, Triangle
+from tracer import shapes
+from tracer.scene import Scene
 
 
 class Packed(NamedTuple):
@@ -40,30 +42,21 @@ def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
     obj_fwd = np.zeros((n, 3, 4))
     obj_nrm = np.zeros((n, 3, 3))
     mat = np.zeros((n, L.MAT_FIELDS))
-    tris = []
-    for k, obj in enumerate(scene.objects):
-        shape = obj.shape
-        obj_i[k, L.O_KIND] = L.SHAPE_CODES[obj.kind]
-        mat[k] = _material_row(scene.material_of(obj))
-        forward = obj.transform.array if obj.transform is not None else np.eye(4)
-        obj_i[k, L.O_TRANSFORMED] = obj.transform is not None
+    tris, tri_count = [], 0
+    for obj, thing in enumerate(scene.objects):
+        obj_i[obj, L.O_KIND] = shapes.code(thing.kind)
+        mat[obj] = _material_row(scene.material_of(thing))
+        forward = thing.transform.array if thing.transform is not None else np.eye(4)
+        obj_i[obj, L.O_TRANSFORMED] = thing.transform is not None
         inverse = np.linalg.inv(forward)
-        obj_fwd[k], obj_inv[k] = forward[:3], inverse[:3]
-        obj_nrm[k] = inverse[:3, :3].T
-        if isinstance(shape, Sphere):
-            obj_f[k, :4] = (*shape.center, shape.radius)
-        elif isinstance(shape, Plane):
-            obj_f[k, :6] = (*shape.point, *shape.normal)
-        elif isinstance(shape, Box):
-            obj_f[k, :6] = (*shape.min, *shape.max)
-        else:
-            corners = (np.array(shape.vertices) if isinstance(shape, Triangle)
-                       else np.asarray(shape.vertices)[np.asarray(shape.faces)].reshape(-1, 3, 3))
-            corners = corners.reshape(-1, 3, 3)
-            obj_i[k, L.O_TRI_START] = sum(len(t) for t in tris)
-            obj_i[k, L.O_TRI_COUNT] = len(corners)
-            obj_f[k, :3], obj_f[k, 3:] = corners.reshape(-1, 3).min(0), corners.reshape(-1, 3).max(0)
-            tris.append(corners)
+        obj_fwd[obj], obj_inv[obj] = forward[:3], inverse[:3]
+        obj_nrm[obj] = inverse[:3, :3].T
+        row, triangles = shapes.of(thing.shape).pack(thing.shape)
+        obj_f[obj, :len(row)] = row
+        if triangles is not None:
+            obj_i[obj, L.O_TRI_START], obj_i[obj, L.O_TRI_COUNT] = tri_count, len(triangles)
+            tris.append(triangles)
+            tri_count += len(triangles)
     lights = np.array([[*l.position, *l.intensity] for l in scene.lights], dtype=np.float64).reshape(-1, L.LIGHT_FIELDS)
     return Packed(
         obj_i=obj_i, obj_f=obj_f, obj_inv=obj_inv, obj_fwd=obj_fwd, obj_nrm=obj_nrm,
@@ -71,8 +64,6 @@ def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
         mat=mat, lights=lights,
         fp=_float_settings(scene, offset_scale), ip=_int_settings(scene),
     )
-
-
 def _material_row(m) -> np.ndarray:
     row = np.zeros(L.MAT_FIELDS)
     row[L.M_COLOR:L.M_COLOR + 3] = m.color

@@ -2,19 +2,22 @@
 
 A scene is built by :func:`tracer.loader.load_scene` from TOML and never changed
 afterwards; a variant is made with :func:`dataclasses.replace` (or
-:meth:`Scene.with_settings`), which validates again. Every field has the
-default of ``shared/spec/scene-format.md``, so a scene states only what it uses.
+:meth:`Scene.with_settings`, which validates again). Every field has its
+scene-file default (docs/scene-format.md), stated here once, so a scene states
+only what it uses. The shapes are in :mod:`tracer.shapes`, one module each.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from tracer.camera import Camera
+from tracer.table import SceneError
 
 Vec3 = tuple[float, float, float]
 
@@ -34,11 +37,14 @@ class RenderSettings:
     max_depth: int = 5
     min_contribution: float = 0.0
     samples_per_pixel: int = 1
-    sampler: str = "grid"
+    sampler: str = "grid"             # one of SAMPLERS
     seed: int = 0
     background: Vec3 = (0.0, 0.0, 0.0)
     ambient: Vec3 = (1.0, 1.0, 1.0)
     gamma: float | None = None
+
+
+SAMPLERS = ("grid", "jitter")
 
 
 @dataclass(frozen=True)
@@ -83,50 +89,6 @@ DEFAULT_MATERIAL_NAME = "default"
 
 
 @dataclass(frozen=True)
-class Sphere:
-    center: Vec3 = (0.0, 0.0, 0.0)
-    radius: float = 1.0
-
-
-@dataclass(frozen=True)
-class Plane:
-    point: Vec3 = (0.0, 0.0, 0.0)
-    normal: Vec3 = (0.0, 1.0, 0.0)
-
-
-@dataclass(frozen=True)
-class Box:
-    """Axis-aligned (in object space) box from ``min`` to ``max``."""
-
-    min: Vec3 = (-1.0, -1.0, -1.0)
-    max: Vec3 = (1.0, 1.0, 1.0)
-
-
-@dataclass(frozen=True)
-class Triangle:
-    vertices: tuple[Vec3, Vec3, Vec3] = ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
-
-
-@dataclass(frozen=True, eq=False)
-class Mesh:
-    """Triangles sharing vertices: ``vertices`` (V, 3) float, ``faces`` (F, 3) int."""
-
-    vertices: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    faces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), dtype=np.int64))
-    file: str | None = None
-
-
-Shape = Sphere | Plane | Box | Triangle | Mesh
-SHAPES: dict[str, type] = {
-    "sphere": Sphere,
-    "plane": Plane,
-    "box": Box,
-    "triangle": Triangle,
-    "mesh": Mesh,
-}
-
-
-@dataclass(frozen=True)
 class Transform:
     """Object → world: p_world = matrix · [p_object, 1] (scale, then rotate, then translate).
 
@@ -144,14 +106,15 @@ class Transform:
 
 @dataclass(frozen=True)
 class SceneObject:
-    shape: Shape
+    shape: object                      # a tracer.shapes.<name>.Shape
     material: str = DEFAULT_MATERIAL_NAME
     name: str | None = None
     transform: Transform | None = None
 
     @property
     def kind(self) -> str:
-        return next(k for k, v in SHAPES.items() if isinstance(self.shape, v))
+        """The shape's scene-file name: sphere, plane, box, triangle, mesh, cylinder."""
+        return self.shape.kind
 
     def label(self, index: int) -> str:
         """``name`` if given, else ``"sphere 2"``-style, as the ray trees show it."""
@@ -179,8 +142,6 @@ class Scene:
 
         Keys: ``width``, ``height`` (image) and any :class:`RenderSettings` field.
         """
-        from tracer.loader import check_settings
-
         image_keys = {"width", "height"}
         image = dataclasses.replace(self.image, **{k: v for k, v in changes.items() if k in image_keys})
         render = dataclasses.replace(
@@ -188,3 +149,29 @@ class Scene:
         )
         check_settings(image, render, where="settings")
         return dataclasses.replace(self, image=image, render=render)
+
+
+def check_samples(s: int, fail) -> None:
+    """samples_per_pixel must be 1 or a square k² (slide 31: a k × k grid per pixel)."""
+    k = math.isqrt(s)
+    if k * k != s:
+        fail(f"must be 1 or a square k*k (1, 4, 9, 16, ...), got {s}")
+
+
+def check_settings(image: Image, render: RenderSettings, where: str = "settings") -> None:
+    """Check settings changed outside a file (command-line overrides, the viewer)."""
+    def fail(message):
+        raise SceneError(f"{where}: {message}")
+    for key in ("width", "height"):
+        value = getattr(image, key)
+        if not isinstance(value, int) or value < 2:
+            fail(f"{key} must be an integer >= 2, got {value}")
+    if not isinstance(render.max_depth, int) or render.max_depth < 0:
+        fail(f"max_depth must be an integer >= 0, got {render.max_depth}")
+    if not (math.isfinite(render.min_contribution) and render.min_contribution >= 0):
+        fail(f"min_contribution must be >= 0, got {render.min_contribution}")
+    if not isinstance(render.samples_per_pixel, int) or render.samples_per_pixel < 1:
+        fail(f"samples_per_pixel must be an integer >= 1, got {render.samples_per_pixel}")
+    check_samples(render.samples_per_pixel, lambda m: fail(f"samples_per_pixel {m}"))
+    if render.sampler not in SAMPLERS:
+        fail(f"sampler must be one of {', '.join(SAMPLERS)}, got '{render.sampler}'")

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tracer.scene import Box, Plane, Scene, SceneObject, Sphere
+from tracer import shapes
+from tracer.scene import Scene, SceneObject
 
 
 def surprises(scene: Scene) -> list[str]:
@@ -19,7 +20,27 @@ def surprises(scene: Scene) -> list[str]:
         for m, obj in enumerate(scene.objects):
             if scene.material_of(obj).kt == 0 and _inside(obj, np.array(light.position)):
                 warnings.append(f"light {k} at {list(light.position)} is inside opaque object {m} ({obj.label(m)}): it lights nothing outside")
-    return warnings + _coplanar(scene.objects)
+    return warnings + _bright_colours(scene) + _coplanar(scene.objects)
+
+
+#: A light this bright in some channel was most likely written on a 0–255 scale.
+LIGHT_LIKELY_BYTES = 10.0
+
+
+def _bright_colours(scene: Scene) -> list[str]:
+    """Colours are linear values in 0..1: a component above 1 (say 217, written as a byte)
+    clamps the picture to flat white."""
+    colours = [("[render] background", scene.render.background), ("[render] ambient", scene.render.ambient)]
+    for name, m in scene.materials.items():
+        colours += [(f"material '{name}': color", m.color), (f"material '{name}': specular_color", m.specular_color)]
+        if m.checker is not None:
+            colours.append((f"material '{name}': checker color2", m.checker.color2))
+    warnings = [f"{where} = {list(c)} has a component above 1: colours are linear values from 0 to 1 "
+                f"(for a byte value b write b/255)" for where, c in colours if max(c) > 1]
+    warnings += [f"light {k}: intensity = {list(light.intensity)} looks like a 0-255 value: intensities are "
+                 "linear, 1 is a full-strength light" for k, light in enumerate(scene.lights)
+                 if max(light.intensity) > LIGHT_LIKELY_BYTES]
+    return warnings
 
 
 # Relative distance below which two plane equations count as the same plane.
@@ -27,28 +48,20 @@ COPLANAR_TOLERANCE = 1e-9
 
 
 def _coplanar(objects) -> list[str]:
-    """Planes with one plane equation n·p = h, or a plane lying on a face of a box
-    (untransformed objects): the surfaces coincide, and which one a ray sees is decided
-    by object order alone (hard case 12)."""
+    """An infinite plane and another flat face with one plane equation n·p = h (untransformed
+    objects): the surfaces coincide, and which one a ray sees is decided by object order
+    alone (hard case 12)."""
     surfaces = []   # (object, what, unit n, h, size of the numbers that made h)
     for k, obj in enumerate(objects):
-        if obj.transform is not None:
-            continue
-        shape = obj.shape
-        if isinstance(shape, Plane):
-            n, q = np.array(shape.normal), np.array(shape.point)
-            surfaces.append((k, "", n, float(n @ q), float(np.abs(q).max())))
-        elif isinstance(shape, Box):
-            for axis, name in enumerate("xyz"):
-                for side, value in (("min", shape.min[axis]), ("max", shape.max[axis])):
-                    n = np.eye(3)[axis]
-                    surfaces.append((k, f"'s face {name} = {side}", n, value, abs(value)))
+        if obj.transform is None:
+            surfaces += [(k, *face) for face in shapes.of(obj.shape).flat_faces(obj.shape)]
+    infinite = [shapes.of(obj.shape).bounds(obj.shape) is None for obj in objects]
     warnings = []
     for a, (k, what, n, h, size) in enumerate(surfaces):
-        if not isinstance(objects[k].shape, Plane):
+        if not infinite[k]:
             continue
         for m, what2, n2, h2, size2 in surfaces[:a] + surfaces[a + 1:]:
-            if m == k or (isinstance(objects[m].shape, Plane) and m < k):
+            if m == k or (infinite[m] and m < k):
                 continue
             for sign in (1.0, -1.0):
                 if (np.abs(n - sign * n2).max() <= COPLANAR_TOLERANCE
@@ -65,9 +78,4 @@ def _coplanar(objects) -> list[str]:
 def _inside(obj: SceneObject, p: np.ndarray) -> bool:
     if obj.transform is not None:
         p = (np.linalg.inv(obj.transform.array) @ np.append(p, 1.0))[:3]
-    shape = obj.shape
-    if isinstance(shape, Sphere):
-        return float(np.linalg.norm(p - np.array(shape.center))) < shape.radius
-    if isinstance(shape, Box):
-        return bool(np.all(p > shape.min) and np.all(p < shape.max))
-    return False
+    return shapes.of(obj.shape).contains(obj.shape, p)

@@ -6,9 +6,8 @@ stores a scene (a session, a lesson step) goes through the loader's checks again
 
 from __future__ import annotations
 
-import numpy as np
-
-from tracer.scene import Box, Mesh, Plane, Scene, Sphere, Triangle
+from tracer import shapes
+from tracer.scene import Scene
 
 
 def _f(v):
@@ -43,18 +42,7 @@ def scene_to_dict(scene: Scene) -> dict:
             table["material"] = obj.material
         if obj.name:
             table["name"] = obj.name
-        shape = obj.shape
-        if isinstance(shape, Sphere):
-            table.update(center=_f(shape.center), radius=shape.radius)
-        elif isinstance(shape, Plane):
-            table.update(point=_f(shape.point), normal=_f(shape.normal))
-        elif isinstance(shape, Box):
-            table.update(min=_f(shape.min), max=_f(shape.max))
-        elif isinstance(shape, Triangle):
-            table.update(vertices=[_f(v) for v in shape.vertices])
-        elif isinstance(shape, Mesh):
-            table.update(vertices=np.asarray(shape.vertices, float).tolist(),
-                         faces=np.asarray(shape.faces, int).tolist())
+        table.update(shapes.of(obj.shape).to_table(obj.shape))
         if obj.transform is not None:
             table["transform"] = {"matrix": [list(row) for row in obj.transform.matrix]}
         data["object"].append(table)

@@ -6,7 +6,7 @@ self-intersection rule (shared/spec/model.md §8).
 
 import math
 
-from tracer.kernel.shapes import cannot_rehit, crossings
+from tracer.kernel.dispatch import cannot_rehit, crossings
 from tracer.kernel.vec import inline, dot, jit, madd, max_abs, mul, norm, put3, row3, sub, unit
 from tracer.layout import (
     FP_AMBIENT, FP_OFFSET, L_INTENSITY, L_POSITION, M_CHECKER, M_CHECKER_SIZE, M_COLOR,
@@ -17,14 +17,14 @@ from tracer.layout import (
 
 
 @inline
-def offset_size(P, p, o, t):
-    """How far a secondary ray starts off the surface: OFFSET·(max|P| + max|O| + t).
+def offset_size(packed, p, o, t):
+    """How far a secondary ray starts off the surface: OFFSET·(max|packed| + max|O| + t).
 
     It scales with the magnitude of the numbers that made the hit point, so the
     rule holds at any scene scale and distance from the origin (Ray Tracing Gems
     ch. 6; shared/research/hard-cases.md items 1–3), where a fixed ε fails.
     """
-    return P.fp[FP_OFFSET] * (max_abs(p) + max_abs(o) + t)
+    return packed.fp[FP_OFFSET] * (max_abs(p) + max_abs(o) + t)
 
 
 @jit
@@ -52,19 +52,19 @@ def refract(d, n, eta):
     if eta == 1.0:
         return d, False
     cos_i = -dot(d, n)
-    k = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
-    if k <= 0.0:
+    cos2_t = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
+    if cos2_t <= 0.0:
         return d, True
-    cos_t = math.sqrt(k)
+    cos_t = math.sqrt(cos2_t)
     return unit(madd(mul(d, eta), n, eta * cos_i - cos_t)), False
 
 
 @inline
-def surface_color(P, k, p, n_out, eps):
+def surface_color(packed, obj, p, n_out, eps):
     """Od at p: the material colour, or the solid checker's two colours where
     ⌊x/s⌋ + ⌊y/s⌋ + ⌊z/s⌋ is even / odd. The point is taken just inside the
     surface, so a floor lying on a cell boundary (y = 0) gets one colour."""
-    m = P.mat[k]
+    m = packed.mat[obj]
     if m[M_CHECKER] == 0.0:
         return row3(m, M_COLOR)
     q = madd(p, n_out, -eps)
@@ -81,51 +81,51 @@ def phong_power(x, n):
         return 1.0 if n == 0.0 else 0.0
     if n != math.floor(n) or n > 4096.0:
         return x ** n
-    result, base, k = 1.0, x, int(n)
-    while k > 0:
-        if k & 1:
+    result, base, power = 1.0, x, int(n)
+    while power > 0:
+        if power & 1:
             result *= base
         base *= base
-        k >>= 1
+        power >>= 1
     return result
 
 
 @inline
-def shadow_transmittance(P, o, d, t_light, early_exit, skip):
+def shadow_transmittance(packed, o, d, t_light, early_exit, skip):
     """Sₗ: the product of kt over every surface the shadow ray crosses before the light.
 
     Returns (S, first blocker or −1, its t). Shadow rays are not refracted.
     Object ``skip`` is the one the ray leaves and cannot meet again.
     """
     s, blocker, t_block = 1.0, -1, math.inf
-    for k in range(P.obj_i.shape[0]):
-        if k == skip:
+    for obj in range(packed.obj_i.shape[0]):
+        if obj == skip:
             continue
-        count, first = crossings(P, k, o, d, t_light)
+        count, first = crossings(packed, obj, o, d, t_light)
         if count > 0:
-            s *= P.mat[k, M_KT] ** count
+            s *= packed.mat[obj, M_KT] ** count
             if first < t_block:
-                blocker, t_block = k, first
+                blocker, t_block = obj, first
             if s == 0.0 and early_exit:
                 break
     return s, blocker, t_block
 
 
 @inline
-def local_light(P, k, p, N, V, n_out, eps, node, shadows, rc, record, counts):
+def local_light(packed, obj, p, N, V, n_out, eps, node, shadows, rc, record, counts):
     """I_local = ka·Ia·Od + Σₗ Sₗ·Iₗ·[kd·Od·max(N·Lₗ, 0) + ks·Os·max(Rₗ·V, 0)^n]  (slide 25).
 
     Rₗ = 2(N·Lₗ)N − Lₗ; no distance attenuation. A light with N·Lₗ ≤ 0 (or at p
     itself) adds nothing and casts no shadow ray. Returns (I_local, Od).
     """
-    m = P.mat[k]
-    od = surface_color(P, k, p, n_out, eps)
+    m = packed.mat[obj]
+    od = surface_color(packed, obj, p, n_out, eps)
     os_ = row3(m, M_SPECULAR)
     ka, kd, ks, shininess = m[M_KA], m[M_KD], m[M_KS], m[M_SHININESS]
-    ia = row3(P.fp, FP_AMBIENT)
+    ia = row3(packed.fp, FP_AMBIENT)
     r, g, b = ka * ia[0] * od[0], ka * ia[1] * od[1], ka * ia[2] * od[2]
-    for light in range(P.lights.shape[0]):
-        to_light = sub(row3(P.lights[light], L_POSITION), p)
+    for light in range(packed.lights.shape[0]):
+        to_light = sub(row3(packed.lights[light], L_POSITION), p)
         distance = norm(to_light)
         if distance == 0.0:
             continue
@@ -136,11 +136,11 @@ def local_light(P, k, p, N, V, n_out, eps, node, shadows, rc, record, counts):
         origin = spawn(p, n_out, L, eps)
         t_light = distance   # from the offset origin it is longer by at most eps: no surface fits there
         counts[3] += 1
-        s, blocker, t_block = shadow_transmittance(P, origin, L, t_light, not record,
-                                                   cannot_rehit(P, k, L, n_out))
+        s, blocker, t_block = shadow_transmittance(packed, origin, L, t_light, not record,
+                                                   cannot_rehit(packed, obj, L, n_out))
         r_dot_v = max(dot(madd(mul(N, 2.0 * n_dot_l), L, -1.0), V), 0.0)
         spec = ks * phong_power(r_dot_v, shininess) if ks > 0.0 else 0.0
-        il = row3(P.lights[light], L_INTENSITY)
+        il = row3(packed.lights[light], L_INTENSITY)
         diffuse = (kd * od[0] * n_dot_l, kd * od[1] * n_dot_l, kd * od[2] * n_dot_l)
         specular = (spec * os_[0], spec * os_[1], spec * os_[2])
         r += s * il[0] * (diffuse[0] + specular[0])

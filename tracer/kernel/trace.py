@@ -1,6 +1,6 @@
 """The recursive ray tracer (slides 15–27) and the image kernel (slides 11–12, 30–31).
 
-    I(P) = I_local(P) + kr·I(P_r) + kt·I(P_t)      (slide 27)
+    I(packed) = I_local(packed) + kr·I(P_r) + kt·I(P_t)      (slide 27)
 
 Expanding the recursion, a pixel is Σ w·I_local over the rays of its tree plus
 w·background for each ray that leaves the scene, where w is the product of the
@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from tracer.kernel.shade import local_light, offset_size, reflect, refract, spawn
-from tracer.kernel.shapes import cannot_rehit, first_hit, surface
+from tracer.kernel.dispatch import cannot_rehit, first_hit, surface
 from tracer.kernel.vec import inline, OPTIONS, dot, jit, madd, mul, put3, row3, unit
 from tracer.layout import (
     FP_AMBIENT, FP_BACKGROUND, FP_DU, FP_DV, FP_EYE_VCS, FP_EYE_WORLD, FP_MIN_CONTRIBUTION, FP_N, FP_U,
@@ -52,11 +52,11 @@ def _push(stack, top, o, d, weight, depth, kind, parent, tir, skip):
 
 
 @inline
-def _child_stop(P, depth, weight):
+def _child_stop(packed, depth, weight):
     """Why a child ray of this depth and weight is not traced (slide 24), or 0."""
-    if depth > P.ip[IP_MAX_DEPTH]:
+    if depth > packed.ip[IP_MAX_DEPTH]:
         return STOP_DEPTH
-    if weight < P.fp[FP_MIN_CONTRIBUTION]:
+    if weight < packed.fp[FP_MIN_CONTRIBUTION]:
         return STOP_CONTRIBUTION
     return 0
 
@@ -79,12 +79,12 @@ def _new_node(nodes, rc, o, d, weight, depth, kind, parent, tir, sample):
 
 
 @jit
-def trace_ray(P, o, d, stack, nodes, shadows, rc, record, counts, sample):
+def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
     """I of the primary ray o + t·d (d unit): the whole ray tree, depth first.
 
     ``counts`` gains the rays traced by kind (primary, reflected, transmitted, shadow).
     """
-    bg = row3(P.fp, FP_BACKGROUND)
+    bg = row3(packed.fp, FP_BACKGROUND)
     r, g, b = 0.0, 0.0, 0.0
     top = _push(stack, 0, o, d, 1.0, 0, PRIMARY, -1, 0, -1)
     while top > 0:
@@ -96,52 +96,52 @@ def trace_ray(P, o, d, stack, nodes, shadows, rc, record, counts, sample):
         node = -1
         if record:
             node = _new_node(nodes, rc, o, d, w, depth, kind, int(ray[_PARENT]), ray[_TIR], sample)
-        t, k, part = _nearest(P, o, d, skip)
-        if k < 0:
+        t, obj, part = _nearest(packed, o, d, skip)
+        if obj < 0:
             r, g, b = r + w * bg[0], g + w * bg[1], b + w * bg[2]
             if node >= 0:
                 nodes[node, N_STOP] = STOP_MISS
             continue
-        p, n_out = surface(P, k, part, o, d, t)
+        p, n_out = surface(packed, obj, part, o, d, t)
         entering = dot(d, n_out) < 0.0
         N = n_out if entering else mul(n_out, -1.0)
-        eps = offset_size(P, p, o, t)
-        local, od = local_light(P, k, p, N, mul(d, -1.0), n_out, eps, node, shadows, rc,
+        eps = offset_size(packed, p, o, t)
+        local, od = local_light(packed, obj, p, N, mul(d, -1.0), n_out, eps, node, shadows, rc,
                                 record and node >= 0, counts)
         r, g, b = r + w * local[0], g + w * local[1], b + w * local[2]
 
         # Secondary rays (slides 17–20); the transmitted one is pushed first so
         # the reflected one is traced (and recorded) first.
-        kr, kt = P.mat[k, M_KR], P.mat[k, M_KT]
+        kr, kt = packed.mat[obj, M_KR], packed.mat[obj, M_KT]
         stop, tir = 0, False
         if kt > 0.0:
-            ior = P.mat[k, M_IOR]
+            ior = packed.mat[obj, M_IOR]
             eta = 1.0 / ior if entering else ior
             T, tir = refract(d, N, eta)
             if not tir:
-                why = _child_stop(P, depth + 1, w * kt)
+                why = _child_stop(packed, depth + 1, w * kt)
                 if why == 0:
                     top = _push(stack, top, spawn(p, n_out, T, eps), T, w * kt, depth + 1,
-                                TRANSMITTED, node, 0, cannot_rehit(P, k, T, n_out))
+                                TRANSMITTED, node, 0, cannot_rehit(packed, obj, T, n_out))
                 stop = why
         k_reflect = kr + kt if tir else kr
         if k_reflect > 0.0:
             R = reflect(d, N)
-            why = _child_stop(P, depth + 1, w * k_reflect)
+            why = _child_stop(packed, depth + 1, w * k_reflect)
             if why == 0:
                 top = _push(stack, top, spawn(p, n_out, R, eps), R, w * k_reflect, depth + 1,
-                            REFLECTED, node, 1 if tir else 0, cannot_rehit(P, k, R, n_out))
+                            REFLECTED, node, 1 if tir else 0, cannot_rehit(packed, obj, R, n_out))
             if stop == 0:
                 stop = why
         if node >= 0:
             rec = nodes[node]
-            rec[N_HIT], rec[N_T], rec[N_OBJECT] = 1.0, t, k
+            rec[N_HIT], rec[N_T], rec[N_OBJECT] = 1.0, t, obj
             rec[N_ENTERING] = 1.0 if entering else 0.0
             put3(rec, N_POINT, p)
             put3(rec, N_NORMAL, N)
             put3(rec, N_LOCAL, local)
             put3(rec, N_OD, od)
-            ka, ia = P.mat[k, M_KA], row3(P.fp, FP_AMBIENT)
+            ka, ia = packed.mat[obj, M_KA], row3(packed.fp, FP_AMBIENT)
             put3(rec, N_AMBIENT, (ka * ia[0] * od[0], ka * ia[1] * od[1], ka * ia[2] * od[2]))
             rec[N_KR], rec[N_KT], rec[N_STOP] = kr, kt, stop
             rec[N_SHADOW_COUNT] = rc[RC_SHADOWS] - rec[N_SHADOW_FIRST]
@@ -149,16 +149,16 @@ def trace_ray(P, o, d, stack, nodes, shadows, rc, record, counts, sample):
 
 
 @inline
-def _nearest(P, o, d, skip):
+def _nearest(packed, o, d, skip):
     """The closest hit over all objects but ``skip`` (slide 14); ties go to the earlier object."""
-    best_t, best_k, best_part = math.inf, -1, -1
-    for k in range(P.obj_i.shape[0]):
-        if k == skip:
+    best_t, best_obj, best_part = math.inf, -1, -1
+    for obj in range(packed.obj_i.shape[0]):
+        if obj == skip:
             continue
-        t, part = first_hit(P, k, o, d, best_t)
+        t, part = first_hit(packed, obj, o, d, best_t)
         if t < best_t:
-            best_t, best_k, best_part = t, k, part
-    return best_t, best_k, best_part
+            best_t, best_obj, best_part = t, obj, part
+    return best_t, best_obj, best_part
 
 
 @jit
@@ -176,35 +176,35 @@ def _uniform(seed, i, j, m, dim):
 
 
 @inline
-def primary_ray(P, i, j, m):
+def primary_ray(packed, i, j, m):
     """Sample m of pixel (i, j): through (u_i, v_j, 0) for one sample, else through the
     centre (grid) or a random point (jitter) of sub-cell m of the k×k grid over
     [u_i ± Δu/2] × [v_j ± Δv/2]. dir = ((u, v, 0) − e)M, normalised (slides 11–12, 31)."""
-    fp = P.fp
+    fp = packed.fp
     u = fp[FP_WL] + i * fp[FP_DU]
     v = fp[FP_WT] - j * fp[FP_DV]
-    k = P.ip[IP_GRID_K]
-    if k > 1:
-        a, b = m % k, m // k
+    grid = packed.ip[IP_GRID_K]
+    if grid > 1:
+        a, b = m % grid, m // grid
         su, sv = 0.5, 0.5
-        if P.ip[IP_JITTER]:
-            su = _uniform(P.ip[IP_SEED], i, j, m, 0)
-            sv = _uniform(P.ip[IP_SEED], i, j, m, 1)
-        u += ((a + su) / k - 0.5) * fp[FP_DU]
-        v -= ((b + sv) / k - 0.5) * fp[FP_DV]
-    e = row3(fp, FP_EYE_VCS)
-    du, dv, dn = u - e[0], v - e[1], -e[2]
-    d = madd(madd(mul(row3(fp, FP_U), du), row3(fp, FP_V), dv), row3(fp, FP_N), dn)
+        if packed.ip[IP_JITTER]:
+            su = _uniform(packed.ip[IP_SEED], i, j, m, 0)
+            sv = _uniform(packed.ip[IP_SEED], i, j, m, 1)
+        u += ((a + su) / grid - 0.5) * fp[FP_DU]
+        v -= ((b + sv) / grid - 0.5) * fp[FP_DV]
+    eu, ev, en = row3(fp, FP_EYE_VCS)
+    # ((u, v, 0) − e) M: the rows u, v, n of M weighted by the VCS components
+    d = madd(madd(mul(row3(fp, FP_U), u - eu), row3(fp, FP_V), v - ev), row3(fp, FP_N), -en)
     return row3(fp, FP_EYE_WORLD), unit(d)
 
 
 @jit
-def trace_pixel(P, i, j, s0, s1, stack, nodes, shadows, rc, record, counts):
+def trace_pixel(packed, i, j, s0, s1, stack, nodes, shadows, rc, record, counts):
     """Σ over samples s0..s1−1 of pixel (i, j) of I(primary ray); the caller divides."""
     r, g, b = 0.0, 0.0, 0.0
     for m in range(s0, s1):
-        o, d = primary_ray(P, i, j, m)
-        c = trace_ray(P, o, d, stack, nodes, shadows, rc, record, counts, m)
+        o, d = primary_ray(packed, i, j, m)
+        c = trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, m)
         r, g, b = r + c[0], g + c[1], b + c[2]
     return r, g, b
 
@@ -214,7 +214,7 @@ _RUN = 64
 
 
 @njit(parallel=True, **OPTIONS)
-def render_pixels(P, pixels, s0, s1, out, stacks, counts):
+def render_pixels(packed, pixels, s0, s1, out, stacks, counts):
     """Trace samples s0..s1−1 of each (i, j) in ``pixels`` into ``out`` (sums).
 
     The pixels go in runs of _RUN neighbours, dealt out round-robin over
@@ -229,6 +229,6 @@ def render_pixels(P, pixels, s0, s1, out, stacks, counts):
         rc = counts[c, 4:]
         for start in range(c * _RUN, n, chunks * _RUN):
             for idx in range(start, min(start + _RUN, n)):
-                rgb = trace_pixel(P, pixels[idx, 0], pixels[idx, 1], s0, s1, stacks[c], nodes, nodes,
+                rgb = trace_pixel(packed, pixels[idx, 0], pixels[idx, 1], s0, s1, stacks[c], nodes, nodes,
                                   rc, False, counts[c])
                 out[idx, 0], out[idx, 1], out[idx, 2] = rgb[0], rgb[1], rgb[2]

@@ -23,15 +23,11 @@ def _compiled_without_refcounts():
 
 
 OPTIONS = _compiled_without_refcounts()
+INF = math.inf
 jit = njit(**OPTIONS)
 #: For the helpers that take the scene tuple P: numba passes each of its arrays
 #: as separate scalars, so a call that is not inlined moves ~90 arguments.
 inline = njit(inline="always", **OPTIONS)
-
-
-@jit
-def add(a, b):
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
 @jit

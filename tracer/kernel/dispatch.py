@@ -1,0 +1,104 @@
+"""The kernel's one place that branches on an object's shape, generated from the registry.
+
+Each shape module (:mod:`tracer.shapes`) gives its kernel functions in object space;
+this module carries the ray there by the inverse transform (slide 14, "transforming an
+object equals applying the inverse transformation to the ray") and the point and
+normal back, and picks the shape's function by its code. The branches are generated
+from :data:`tracer.shapes.SHAPES`, so a new shape needs no line here;
+``print(tracer.kernel.dispatch.SOURCE)`` shows them. For the sphere, code 0::
+
+    if kind == 0:
+        return sphere.hit(packed.obj_f[obj], packed.tris, o, d, t_max)
+
+Triangle shapes are handed their own rows of the triangle table.
+"""
+
+from tracer.kernel.vec import affine, dot, inline, linear, unit
+from tracer.layout import O_KIND, O_TRANSFORMED, O_TRI_COUNT, O_TRI_START
+from tracer.shapes import SHAPES, module
+
+_MODULES = {name: module(name) for name in SHAPES}
+
+
+def _generate() -> str:
+    """The branching functions ``_hit``, ``_crossings``, ``_surface``, ``_leaves_for_good``."""
+    def branches(call: str, fallback: str) -> str:
+        lines = []
+        for code, name in enumerate(SHAPES):
+            uses_triangles = _MODULES[name].TRIANGLES
+            tris = ("packed.tris[packed.obj_i[obj, O_TRI_START]:packed.obj_i[obj, O_TRI_START]"
+                    " + packed.obj_i[obj, O_TRI_COUNT]]") if uses_triangles else "packed.tris"
+            lines.append(f"    {'if' if code == 0 else 'elif'} kind == {code}:\n"
+                         f"        return {name}.{call.format(tris=tris)}\n")
+        return "".join(lines) + f"    return {fallback}\n"
+    return (
+        "def _hit(packed, obj, kind, o, d, t_max):\n"
+        + branches("hit(packed.obj_f[obj], {tris}, o, d, t_max)", "INF, -1")
+        + "\n\ndef _crossings(packed, obj, kind, o, d, t_max):\n"
+        + branches("crossings(packed.obj_f[obj], {tris}, o, d, t_max)", "0, INF")
+        + "\n\ndef _surface(packed, obj, kind, part, o, d, t):\n"
+        + branches("surface(packed.obj_f[obj], {tris}, part, o, d, t)", "(INF, INF, INF), (0.0, 0.0, 0.0)")
+        + "\n\ndef _leaves_for_good(kind, outward):\n"
+        + branches("leaves_for_good(outward)", "False")
+    )
+
+
+SOURCE = _generate()
+_namespace = {"INF": float("inf"), "O_TRI_START": O_TRI_START, "O_TRI_COUNT": O_TRI_COUNT, **_MODULES}
+exec(compile(SOURCE, __file__, "exec"), _namespace)  # noqa: S102 -- our own generated source, shown in SOURCE
+_hit, _crossings, _surface, _leaves_for_good = (
+    inline(_namespace[name]) for name in ("_hit", "_crossings", "_surface", "_leaves_for_good"))
+
+
+@inline
+def to_object(packed, obj, o, d):
+    """The ray o + t·d carried into object ``obj``'s space by its inverse transform;
+    d is not renormalised, so t stays the world's t."""
+    if packed.obj_i[obj, O_TRANSFORMED] == 0:
+        return o, d
+    return affine(packed.obj_inv[obj], o), linear(packed.obj_inv[obj], d)
+
+
+@inline
+def first_hit(packed, obj, o, d, t_max):
+    """Nearest root of object ``obj`` with 0 < t < t_max, as (t, part); (inf, −1) if none.
+
+    ``part`` tells :func:`surface` where it was hit: the box face, the triangle, the cap.
+    """
+    o, d = to_object(packed, obj, o, d)
+    return _hit(packed, obj, packed.obj_i[obj, O_KIND], o, d, t_max)
+
+
+@inline
+def crossings(packed, obj, o, d, t_max):
+    """How many times the segment 0 < t < t_max crosses object ``obj``'s surface, and the first t.
+
+    A shadow ray's transmittance is the product of kt over the surfaces it crosses
+    (slide 26 and the model's shadow rule): a glass ball crossed through counts twice.
+    """
+    o, d = to_object(packed, obj, o, d)
+    return _crossings(packed, obj, packed.obj_i[obj, O_KIND], o, d, t_max)
+
+
+@inline
+def surface(packed, obj, part, o, d, t):
+    """Hit point reprojected onto object ``obj``'s surface and its unit outward normal, in
+    world space; normals go back by the inverse transpose (M⁻¹)ᵀ."""
+    oo, dd = to_object(packed, obj, o, d)
+    p, n = _surface(packed, obj, packed.obj_i[obj, O_KIND], part, oo, dd, t)
+    if packed.obj_i[obj, O_TRANSFORMED] == 0:
+        return p, n
+    return affine(packed.obj_fwd[obj], p), unit(linear(packed.obj_nrm[obj], n))
+
+
+@inline
+def cannot_rehit(packed, obj, direction, n_out):
+    """``obj`` if a ray leaving its surface along ``direction`` cannot meet it again, else −1.
+
+    Exact geometry, not a tolerance: a plane or a lone triangle is met at most once,
+    and a convex solid is never met again by a ray going outwards. Such rays skip the
+    object altogether, which also saves the test.
+    """
+    if _leaves_for_good(packed.obj_i[obj, O_KIND], dot(direction, n_out) > 0.0):
+        return obj
+    return -1
