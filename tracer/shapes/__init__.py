@@ -25,7 +25,7 @@ import importlib
 from types import ModuleType
 
 #: The registered shapes, by scene-file name; a shape's kernel code is its index here.
-SHAPES = ("sphere", "plane", "box", "triangle", "mesh")
+SHAPES = ("sphere", "plane", "box", "triangle", "mesh", "cylinder")
 
 
 def module(name: str) -> ModuleType:
