@@ -4,8 +4,9 @@ Each :class:`Ray` is a node: its hit, its local Phong term and shadow rays, and
 its reflected / transmitted children. Its colour is the lecture's recursion
 evaluated on the recorded tree: ``color = local + Σ k·child.color`` (kr for a
 reflected child, kt for a transmitted one, kr + kt for a TIR reflection), or
-the background for a ray that leaves the scene. ``PixelTree.color`` is the
-kernel's own sum for the pixel: the value the rendered image holds.
+the background for a ray that leaves the scene (:func:`tracer.reference.ray_color`).
+``PixelTree.color`` is the kernel's own sum for the pixel: the value the rendered
+image holds.
 """
 
 from __future__ import annotations
@@ -169,20 +170,13 @@ def _evaluate(rays: list[Ray], background) -> None:
     """I(P) = I_local + kr·I(P_r) + kt·I(P_t) on the recorded tree (slide 27).
 
     ``rays`` is in recording (depth-first) order, so every child comes after its
-    parent: walking it backwards evaluates children first, with no recursion.
+    parent: walking it backwards evaluates children first, with no recursion. The
+    formula itself is :func:`tracer.reference.ray_color`, the reference's own.
     """
+    from tracer.reference import ray_color  # noqa: PLC0415 -- reference imports this module's dataclasses
+
     for ray in reversed(rays):
-        if ray.hit is None:
-            ray.color = [float(x) for x in background]
-            continue
-        color = np.array(ray.local)
-        for child in ray.children:
-            if child.kind == "transmitted":
-                k = ray.hit.kt
-            else:
-                k = ray.hit.kr + ray.hit.kt if child.tir else ray.hit.kr
-            color = color + k * np.array(child.color)
-        ray.color = [float(x) for x in color]
+        ray.color = ray_color(ray, background)
 
 
 def format_tree(tree: PixelTree, scene: Scene, digits: int = 4) -> str:

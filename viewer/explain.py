@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from tracer.raytree import Ray
+from tracer.reference import combine
 from tracer.scene import Scene
 
 
@@ -68,8 +69,4 @@ def recompute(ray: Ray, scene: Scene) -> np.ndarray:
     h = ray.hit
     light_sum = sum((s.transmittance * np.array(scene.lights[s.light].intensity)
                      * (np.array(s.diffuse) + np.array(s.specular)) for s in ray.shadow), np.zeros(3))
-    color = np.array(h.ambient) + light_sum
-    for child in ray.children:
-        k = h.kt if child.kind == "transmitted" else (h.kr + h.kt if child.tir else h.kr)
-        color = color + k * np.array(child.color)
-    return color
+    return combine(np.array(h.ambient) + light_sum, h.kr, h.kt, ray.children)
