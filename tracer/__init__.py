@@ -4,6 +4,10 @@
     image = tracer.render(scene).image      # (height, width, 3) linear float64
     tree  = tracer.trace_pixel(scene, i, j) # the ray tree of pixel (i, j)
 
+``tracer.reference`` is the same tracer as plain Python, written as the slides read
+(``reference.render(scene)``, ``reference.trace_pixel(scene, i, j)``): slow, for small
+images and for reading beside the lecture; a test keeps it equal to the kernel.
+
 No GL, window, GUI or VTK module is imported here (numba only once you trace).
 The model it follows is shared/spec/model.md; docs/model-notes.md says what it
 decides where that page is silent.
