@@ -17,9 +17,9 @@ and get the same numbers. Written out here: the pixels and their rays, the recur
 Phong shading, shadow rays, the reflected and refracted directions, and the
 self-intersection rule (shared/spec/model.md §8).
 
-It is slow (pure Python, ~10⁴ rays/s): for small images and single pixels. Each tree
-level is two Python frames; :func:`render` and :func:`trace_pixel` raise Python's
-recursion limit for the call to fit ``max_depth``.
+It is slow (pure Python, ~2·10⁴ rays/s with shadow rays on one core): for small images
+and single pixels. Each tree level is two Python frames; :func:`render` and
+:func:`trace_pixel` raise Python's recursion limit for the call to fit ``max_depth``.
 """
 
 from __future__ import annotations
@@ -301,31 +301,32 @@ def trace(ctx: Context, ray: Ray, leaving: int = -1) -> list[float]:
     entering = dot(D, n_out) < 0.0
     N = n_out if entering else scale(n_out, -1.0)                   # the normal facing the ray
     V = scale(D, -1.0)                                              # towards the ray's origin
-    eps = offset_size(ctx.P, p, o, t)
+    eps = offset_size(ctx.P, p, o, t)                               # model §8
     m, obj = ctx.materials[k], ctx.scene.objects[k]
     Od = surface_color(m, p, n_out, eps)
-    I_local, ray.shadow = local_illumination(ctx, k, p, N, V, n_out, eps, Od)
+    I_local, ray.shadow = local_illumination(ctx, k, p, N, V, n_out, eps, Od)   # slides 25–26
     ray.local = list(I_local)
     ray.hit = Hit(t=float(t), point=list(p), normal=list(N), object=k, object_name=obj.label(k),
                   entering=entering, material=obj.material, surface_color=list(Od),
                   ambient=list(ambient_term(m, ctx.scene.render.ambient, Od)), kr=float(m.kr), kt=float(m.kt))
 
-    # The secondary rays (slides 17–20), reflected first.
-    wanted, tir = [], False
+    # The secondary rays (slides 17–20): T by Snell's law, unless the reflection is total.
+    T, tir = None, False
     if m.kt > 0.0:
         eta = 1.0 / m.ior if entering else m.ior                    # η = η_i/η_t: into the solid, or out
         T, tir = refract(D, N, eta)
-        if not tir:
-            wanted.append(("transmitted", T))
+    children = []
     if k_of("reflected", tir, m.kr, m.kt) > 0.0:
-        wanted.insert(0, ("reflected", reflect(D, N)))
-    # When to stop (slide 24): a child is traced within max_depth and min_contribution.
+        children.append(("reflected", reflect(D, N), tir))
+    if T is not None and not tir:
+        children.append(("transmitted", T, False))
+    # When to stop (slide 24): a child is traced only within max_depth and min_contribution.
     reasons = {}
-    for kind, direction in wanted:
-        weight = ray.weight * k_of(kind, tir, m.kr, m.kt)
+    for kind, direction, child_tir in children:
+        weight = ray.weight * k_of(kind, child_tir, m.kr, m.kt)
         reasons[kind] = stop_reason(ctx, ray.depth + 1, weight)
         if reasons[kind] is None:
-            _trace_child(ctx, ray, kind, direction, weight, tir and kind == "reflected", k, p, n_out, eps)
+            _trace_child(ctx, ray, kind, direction, weight, child_tir, k, p, n_out, eps)
     ray.stop = reasons.get("transmitted") or reasons.get("reflected")
     ray.color = ray_color(ray, ctx.scene.render.background)        # I = I_local + kr·I_r + kt·I_t
     return ray.color
@@ -370,10 +371,10 @@ def primary_ray(scene: Scene, i: int, j: int, m: int) -> tuple[Vec, Vec]:
     cam, r = scene.camera, scene.render
     du, dv = cam.pixel_step(scene.image.width, scene.image.height)
     wl, _, _, wt = (float(x) for x in cam.window)
-    u = wl + i * du
-    v = wt - j * dv
+    u = wl + i * du                                   # u_i = wl + iΔu  (slide 11)
+    v = wt - j * dv                                   # v_j = wt − jΔv
     k = math.isqrt(r.samples_per_pixel)
-    if k > 1:
+    if k > 1:                                         # supersampling (slide 31)
         a, b = m % k, m // k
         su, sv = 0.5, 0.5
         if r.sampler == "jitter":
@@ -381,6 +382,7 @@ def primary_ray(scene: Scene, i: int, j: int, m: int) -> tuple[Vec, Vec]:
         u += ((a + su) / k - 0.5) * du
         v -= ((b + sv) / k - 0.5) * dv
     eu, ev, en = floats(cam.eye)
+    # dir = ((u, v, 0) − e)M = (u − eu)·u + (v − ev)·v − en·n, M's rows u, v, n  (slide 12)
     d = add(add(scale(floats(cam.u), u - eu), scale(floats(cam.v), v - ev)), scale(floats(cam.n), -en))
     return floats(cam.eye_world), unit(d)
 
