@@ -4,6 +4,7 @@ image and ray trees, to 1e-12, on the Whitted scene, a mixed scene and hard case
 ``pytest -s`` prints the largest difference of each scene."""
 
 import subprocess
+from types import SimpleNamespace
 import sys
 
 import numpy as np
@@ -120,6 +121,9 @@ MIXED = {
          "faces": [[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]]},
         {"shape": "triangle", "vertices": [[-0.5, 0.3, 6.0], [1.0, 0.3, 6.5], [0.2, 2.0, 6.2]],
          "material": "mirror"},
+        {"shape": "cylinder", "base": [0.0, 0.0, 0.0], "top": [0.0, 1.0, 0.0], "radius": 0.5, "material": "glass",
+         "transform": {"scale": [1.0, 1.3, 0.6], "rotate": {"axis": [0.0, 0.0, 1.0], "degrees": -20.0},
+                       "translate": [-1.2, 0.0, 1.6]}},
     ],
 }
 
@@ -129,7 +133,7 @@ def test_a_mixed_scene_with_every_shape_a_transform_glass_and_two_lights():
     assert {"reflected", "transmitted", "tir", "leaving", "through glass", "shadowed"} <= seen
 
 
-# --- hard cases (shared/research/hard-cases.md, tests/test_hard_*.py) ------------------
+# --- hard cases (tests/test_hard_*.py) ------------------
 
 GLASS = {"ka": 0, "kd": 0, "ks": 0, "kt": 1.0, "ior": 1.5}
 
@@ -270,10 +274,10 @@ def test_negative_control_a_wrong_reference_does_not_match(whitted, monkeypatch,
 
 def test_the_shape_code_is_the_kernels_run_as_python():
     """The same code objects as the kernel's, and nothing reachable from them is compiled."""
-    from tracer.kernel import shapes
+    from tracer.kernel import dispatch
     plain = reference.kernel_shapes()
     for name in ("first_hit", "crossings", "surface", "cannot_rehit"):
-        assert getattr(plain, name).__code__ is getattr(shapes, name).py_func.__code__
+        assert getattr(plain, name).__code__ is getattr(dispatch, name).py_func.__code__
     functions, seen = [getattr(plain, name) for name in vars(plain)], set()
     while functions:
         f = functions.pop()
@@ -285,6 +289,11 @@ def test_the_shape_code_is_the_kernels_run_as_python():
             assert not hasattr(value, "py_func"), f"{f.__name__} calls compiled {called}"
             if callable(value) and hasattr(value, "__code__"):
                 functions.append(value)
+            elif isinstance(value, SimpleNamespace):     # a shape module the dispatch calls into
+                for member in (vars(value).get(attr) for attr in f.__code__.co_names):
+                    assert not hasattr(member, "py_func"), f"{f.__name__} calls compiled {called}"
+                    if callable(member) and hasattr(member, "__code__"):
+                        functions.append(member)
     assert len(seen) > 10          # the four, their shape helpers and the vector helpers
 
 

@@ -15,7 +15,7 @@ Python function it compiled each of them from (``py_func``), and :func:`kernel_s
 calls those, on ``tracer.pack.pack(scene)``, so both paths intersect with the same code
 and get the same numbers. Written out here: the pixels and their rays, the recursion,
 Phong shading, shadow rays, the reflected and refracted directions, and the
-self-intersection rule (shared/spec/model.md §8).
+self-intersection rule (docs/model.md, robustness).
 
 It is slow (pure Python, ~2·10⁴ rays/s with shadow rays on one core): for small images
 and single pixels. Each tree level is two Python frames; :func:`render` and
@@ -29,7 +29,7 @@ import functools
 import math
 import sys
 from dataclasses import dataclass, field
-from types import FunctionType, SimpleNamespace
+from types import FunctionType, ModuleType, SimpleNamespace
 
 import numpy as np
 
@@ -51,9 +51,9 @@ def kernel_shapes() -> SimpleNamespace:
     module's namespace where the compiled helpers it calls are swapped the same way:
     nothing below runs compiled, and nothing is compiled for it.
     """
-    from tracer.kernel import shapes  # noqa: PLC0415 -- the one import of the shape code (numba on first use)
+    from tracer.kernel import dispatch  # noqa: PLC0415 -- the one import of the shape code (numba on first use)
 
-    plain = _as_python(vars(shapes), {})
+    plain = _as_python(vars(dispatch), {})
     return SimpleNamespace(**{name: plain[name] for name in
                               ("first_hit", "crossings", "surface", "cannot_rehit")})
 
@@ -68,6 +68,9 @@ def _as_python(namespace: dict, done: dict) -> dict:
         if isinstance(f, FunctionType):
             plain[name] = FunctionType(f.__code__, _as_python(f.__globals__, done), f.__name__,
                                        f.__defaults__, f.__closure__)
+        elif isinstance(value, ModuleType) and value.__name__.startswith("tracer."):
+            # a shape module the dispatch calls into (``sphere.hit``): its functions too
+            plain[name] = SimpleNamespace(**_as_python(vars(value), done))
     return plain
 
 
