@@ -1,6 +1,6 @@
 """A plain-numpy wavefront Whitted tracer: the benchmark peer of the numba kernel.
 
-It follows shared/spec/model.md §1–8 the way a competent person would write it
+It follows docs/model.md the way a competent person would write it
 in numpy: every primary ray of the image at once as (N, 3) arrays, each object
 intersected with vectorised formulas, then one wave of rays per depth.
 Where the model leaves a choice (stable sphere quadratic, Woop's watertight triangles,

@@ -1,4 +1,4 @@
-"""Self-intersection, hard cases 1-6 of shared/research/hard-cases.md.
+"""Self-intersection, hard cases 1-6 of docs/hard-cases.md.
 
 Each test measures the tracer against an exact reference and shows, in the same test,
 that the naive approach (a fixed t_min, no offset, a raw o + t·d, an offset on the

@@ -1,4 +1,4 @@
-"""Seeded property tests for the hard cases (shared/research/hard-cases.md, STYLE.md §7):
+"""Seeded property tests for the hard cases (docs/hard-cases.md):
 a spawned ray never meets the convex shape it leaves, refracted and reflected directions
 stay unit, random valid scenes give finite images, and an image does not change when the
 whole scene is scaled by a power of two or moved by an even number of checker cells.

@@ -1,5 +1,5 @@
 """Refraction, shading, output, camera and recursion: hard cases 17-26 of
-shared/research/hard-cases.md. Each test measures the tracer and, beside it, the naive
+docs/hard-cases.md. Each test measures the tracer and, beside it, the naive
 variant, which must show the problem. ``pytest -s`` prints the figures."""
 
 import math

@@ -1,4 +1,4 @@
-"""Intersections, hard cases 7-16 of shared/research/hard-cases.md: spheres, planes and
+"""Intersections, hard cases 7-16 of docs/hard-cases.md: spheres, planes and
 boxes, triangles, transforms. Each test runs the kernel's own function (or the whole
 tracer) and, beside it, the naive textbook variant, which must show the problem.
 ``pytest -s`` prints the figures."""

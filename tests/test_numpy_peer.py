@@ -1,5 +1,5 @@
 """The numba kernel and the plain-numpy wavefront peer (benchmarks/numpy_peer.py) give the
-same image and ray counts: two independent codings of shared/spec/model.md agree."""
+same image and ray counts: two independent codings of docs/model.md agree."""
 
 import importlib.util
 import sys

@@ -8,9 +8,9 @@
 (``reference.render(scene)``, ``reference.trace_pixel(scene, i, j)``): slow, for small
 images and for reading beside the lecture; a test keeps it equal to the kernel.
 
-No GL, window, GUI or VTK module is imported here (numba only once you trace).
-The model it follows is shared/spec/model.md; docs/model-notes.md says what it
-decides where that page is silent.
+No GL, window, GUI or VTK module is imported here, nor numba (it comes with
+the first scene loaded: each shape module in :mod:`tracer.shapes` holds its
+kernel code). The model every number follows is docs/model.md.
 """
 
 from tracer.camera import Camera, CameraError

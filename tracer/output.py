@@ -1,4 +1,4 @@
-"""Writing images (shared/spec/model.md §7).
+"""Writing images (docs/model.md, output values).
 
 ``.npy`` keeps the linear float64 values as they are; ``.png`` clamps to [0, 1]
 (NaN to 0), applies the scene's gamma if it has one, and stores round(255·x),

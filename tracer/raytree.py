@@ -82,7 +82,7 @@ class Ray:
             stack.extend(reversed(ray.children))
 
     def to_json(self) -> dict:
-        """The ray-tree JSON of shared/spec/cli.md, built bottom-up without recursion."""
+        """The ray-tree JSON of docs/cli.md, built bottom-up without recursion."""
         rays = list(self.walk())
         built: dict[int, dict] = {}
         for ray in reversed(rays):

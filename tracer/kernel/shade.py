@@ -1,7 +1,7 @@
 """Local illumination (slides 25–26), shadow rays, and the directions of secondary rays (18–20).
 
 ``spawn`` is the one place where a secondary ray gets its origin: it owns the
-self-intersection rule (shared/spec/model.md §8).
+self-intersection rule (docs/model.md, robustness).
 """
 
 import math
@@ -22,7 +22,7 @@ def offset_size(packed, p, o, t):
 
     It scales with the magnitude of the numbers that made the hit point, so the
     rule holds at any scene scale and distance from the origin (Ray Tracing Gems
-    ch. 6; shared/research/hard-cases.md items 1–3), where a fixed ε fails.
+    ch. 6; docs/hard-cases.md items 1–3), where a fixed ε fails.
     """
     return packed.fp[FP_OFFSET] * (max_abs(p) + max_abs(o) + t)
 
