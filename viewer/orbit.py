@@ -101,12 +101,6 @@ def view_from_eye(camera: Camera) -> OrbitCamera:
     return orbit
 
 
-def to_gl_viewport(x: float, y: float, w: float, h: float, framebuffer_height: int, scale: float = 1.0):
-    """A pane rectangle (top-left origin, y down, in points) → GL viewport (bottom-left, pixels)."""
-    return (int(round(x * scale)), int(round(framebuffer_height - (y + h) * scale)),
-            int(round(w * scale)), int(round(h * scale)))
-
-
 def project(points, view, proj, viewport):
     """World points → (screen (N,2), depth (N,), visible (N,)) for labels drawn with ImGui.
 

@@ -189,9 +189,6 @@ class Window(GLTarget):
     def should_close(self) -> bool:
         return bool(self._glfw.window_should_close(self.window))
 
-    def request_close(self) -> None:
-        self._glfw.set_window_should_close(self.window, True)
-
     def framebuffer_size(self) -> tuple[int, int]:
         return self._glfw.get_framebuffer_size(self.window)
 

@@ -163,11 +163,6 @@ class ImGuiRenderer:
             self.textures[glo] = texture
         return texture
 
-    def forget_texture(self, glo: int) -> None:
-        """Drop the wrapper of an app texture the app has released (its GL name may be reused)."""
-        if glo not in self._owned:
-            self.textures.pop(glo, None)
-
     # --- drawing ------------------------------------------------------------------------
 
     def render(self, draw_data: imgui.ImDrawData, framebuffer: moderngl.Framebuffer) -> None:
