@@ -77,3 +77,33 @@ def gl_target(size=(640, 360), scale=1.0):
         assert target.ctx.error == "GL_NO_ERROR"
     finally:
         target.close()
+
+
+class HeldTrace:
+    """A stand-in for ``tracer.trace_pixel`` in the viewer's jobs (monkeypatch
+    ``viewer.jobs.trace_pixel``): it records each call's pixel and thread, and holds the
+    pixels in ``hold`` until ``release(pixel)``, so a test can see what happens meanwhile."""
+
+    def __init__(self, hold=()):
+        import threading
+
+        self.calls: list[tuple[int, int]] = []
+        self.threads: set[str] = set()
+        self.entered = {tuple(p): threading.Event() for p in hold}
+        self._released = {tuple(p): threading.Event() for p in hold}
+
+    def __call__(self, scene, i, j, **kwargs):
+        import threading
+
+        self.calls.append((i, j))
+        self.threads.add(threading.current_thread().name)
+        if (i, j) in self.entered:
+            self.entered[(i, j)].set()
+            assert self._released[(i, j)].wait(30), f"pixel ({i}, {j}) was never released"
+        return tracer.trace_pixel(scene, i, j, **kwargs)
+
+    def wait_entered(self, pixel, timeout=30.0) -> None:
+        assert self.entered[tuple(pixel)].wait(timeout), f"pixel {pixel} was never traced"
+
+    def release(self, pixel) -> None:
+        self._released[tuple(pixel)].set()

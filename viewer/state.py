@@ -1,0 +1,476 @@
+"""The viewer's state, with no GL and no GUI: the scene and its edits, undo, the selected
+pixel and its ray tree, what is shown, the observer's camera, sessions, messages.
+
+The frame (:mod:`viewer.app`) reads it and draws; the panels and the keys change it only
+through its public methods; a scripted lesson drives it the same way, and never draws::
+
+    state = ViewerState(tracer.load_scene())
+    state.select_pixel((100, 150))       # returns at once: the tree is traced off the frame
+    state.wait_idle(10)                  # ... a script waits for it; a frame polls instead
+    state.tree.color, state.rays[0].kind
+    state.set_camera(vrp=(0.0, 1.5, 3.0))
+    state.undo()
+    state.close()
+
+What the drawing must rebuild is told by revision counters: ``geometry_revision`` (the
+meshes: objects, materials, lights), ``frame_revision`` (the lecture's frame, the eye and
+light markers), ``lines_revision`` (the ray segments); the image by
+``progressive.version``. Each goes up when, and only when, what it names changed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+import tracer
+from tracer import CameraError, SceneError
+from tracer.output import write_image
+from tracer.progressive import ProgressiveRenderer
+from viewer import session
+from viewer.edits import with_camera, with_light, with_material
+from viewer.geometry import scene_extent
+from viewer.history import History
+from viewer.jobs import Primaries, TracedTree, primaries_key
+from viewer.lines import SOLID, LineSet
+from viewer.orbit import OrbitCamera, view_from_eye
+from viewer.overlay import tree_lines
+from viewer.picking import step_pixel
+from viewer.style import RAY_COLOURS
+from viewer.requests import RayRequests
+from viewer.watch import FileWatch
+
+KINDS = ("primary", "reflected", "transmitted", "shadow", "normal")   # what the 3D pane can show
+LINE_MODES = ("pixel", "row", "column")      # whose primary rays are drawn: the pixel's, its row's, column's
+THEMES = ("dark", "light")                   # light: for a projector
+FONT_SCALES = (0.6, 3.0)
+TEXT_STEP = 1.15                             # Ctrl+= / Ctrl+- scale the text by this
+# The observer starts behind and to the left of the lecture's eye, above it (slide 1's view).
+DEFAULT_YAW, DEFAULT_PITCH = 215.0, 22.0
+SESSION_FILE = Path("raytree-session.json")
+
+
+def _choice(what: str, value, choices) -> None:
+    if value not in choices:
+        raise ValueError(f"{what} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+
+
+class ViewerState:
+    """One viewer session's state; see the module docstring. Not thread-safe: use it from
+    one thread (the UI's, or a script's); the background work reports through :meth:`poll`."""
+
+    def __init__(self, scene: tracer.Scene, theme: str = "dark"):
+        _choice("theme", theme, THEMES)
+        self.theme = theme
+        self.font_scale = 1.0
+        self.scene: tracer.Scene | None = None
+        self.initial_scene = scene               # what "Reset all" returns to
+        self.history = History()
+        self.pixel: tuple[int, int] | None = None
+        self.traced: TracedTree | None = None    # the newest tree that arrived, with its scene
+        self.primaries: Primaries | None = None  # the row / column rays that arrived last
+        self.selected_ray: int | None = None     # indices into ``rays``
+        self.hovered_ray: int | None = None
+        self.visible = set(KINDS)
+        self.min_weight = 0.0
+        self.line_mode = "pixel"
+        self.show_help = self.blackout = self.open_dialog = False
+        self.dialog_path = str(scene.source) if scene.source else ""
+        self.frame_shot: Path | None = None      # a frame PNG asked for; the window loop saves it
+        self.message = ""                        # why the last change was not taken
+        self.status = ""                         # what the last file operation did
+        self.geometry_revision = self.frame_revision = self.lines_revision = 0
+        self.center, self.radius = np.zeros(3), None   # the scene's bounding sphere, set by _take
+        self.progressive = ProgressiveRenderer()
+        self.orbit = OrbitCamera((0, 0, 0), 10, DEFAULT_YAW, DEFAULT_PITCH)
+        self._requests = RayRequests()
+        self._watch = FileWatch()
+        self._take(scene, remember=False, refit=True)
+
+    # ---- the scene and its edits --------------------------------------------------------
+
+    def set_scene(self, scene: tracer.Scene, refit: bool = False) -> None:
+        """Show another scene (one undo step); ``refit`` also resets the observer's view."""
+        self._take(scene, remember=True, refit=refit)
+
+    def edit(self, make, gesture: str | None = None) -> bool:
+        """Apply ``make(scene) -> scene``. A refused edit (CameraError, SceneError,
+        ValueError) keeps the last valid scene and leaves its reason in ``message``.
+
+        Edits with the same ``gesture`` (a slider's name) less than
+        ``viewer.history.MERGE_SECONDS`` apart are one undo step: a dragged slider.
+        Returns whether the edit was taken.
+        """
+        try:
+            scene = make(self.scene)
+        except (CameraError, SceneError, ValueError) as error:
+            self.message = str(error)
+            return False
+        self.message = ""
+        self._take(scene, remember=True, gesture=gesture)
+        return True
+
+    def set_camera(self, gesture: str | None = None, **changes) -> bool:
+        """``vrp``, ``vpn``, ``up``, ``window``, ``eye``: up ∥ n is refused (slide 4)."""
+        return self.edit(lambda s: with_camera(s, **changes), gesture)
+
+    def set_light(self, k: int, gesture: str | None = None, **changes) -> bool:
+        """``position``, ``intensity`` of light ``k``."""
+        return self.edit(lambda s: with_light(s, k, **changes), gesture)
+
+    def set_material(self, name: str, gesture: str | None = None, **changes) -> bool:
+        """``color``, ``ka kd ks``, ``shininess``, ``kr kt``, ``ior`` of material ``name``."""
+        return self.edit(lambda s: with_material(s, name, **changes), gesture)
+
+    def set_render(self, gesture: str | None = None, **changes) -> bool:
+        """``width``, ``height``, ``max_depth``, ``min_contribution``, ``samples_per_pixel``, ``sampler``..."""
+        return self.edit(lambda s: s.with_settings(**changes), gesture)
+
+    @property
+    def can_undo(self) -> bool:
+        return bool(self.history.undo_stack)
+
+    @property
+    def can_redo(self) -> bool:
+        return bool(self.history.redo_stack)
+
+    def undo(self) -> None:
+        scene = self.history.undo(self.scene)
+        if scene is not None:
+            self._take(scene, remember=False)
+
+    def redo(self) -> None:
+        scene = self.history.redo(self.scene)
+        if scene is not None:
+            self._take(scene, remember=False)
+
+    def reset_all(self) -> None:
+        """Back to the scene as opened, the view reset, nothing selected (one undo step)."""
+        self._take(self.initial_scene, remember=True, refit=True)
+        self.select_pixel(None)
+
+    def _take(self, scene: tracer.Scene, remember: bool, refit: bool = False, gesture: str | None = None) -> None:
+        previous = self.scene
+        if remember and previous is not None:
+            self.history.remember(previous, gesture)
+        self.scene = scene
+        # Edits keep the parts they do not touch (dataclasses.replace), so identity says
+        # what changed: a render setting rebuilds no mesh, a camera edit only the frame.
+        geometry = previous is None or any(
+            getattr(previous, part) is not getattr(scene, part) for part in ("objects", "materials", "lights"))
+        frame = geometry or previous.camera is not scene.camera or previous.image != scene.image
+        if geometry:
+            self.geometry_revision += 1
+        if frame:
+            self.frame_revision += 1
+            radius = self.radius
+            self.center, self.radius = scene_extent(scene)       # bounding builds the meshes: only now
+            if radius is not None and radius != self.radius and self.traced is not None:
+                self.lines_revision += 1                         # sky rays are drawn radius long
+        if refit:
+            self.reset_view()
+        if self.pixel is not None:
+            w, h = scene.image.width, scene.image.height
+            self.pixel = (min(self.pixel[0], w - 1), min(self.pixel[1], h - 1))
+        self.progressive.start(scene)
+        self._ask_for_rays()
+        if previous is None or scene.source != previous.source:
+            self._watch.watch(scene.source)
+
+    # ---- the selection ------------------------------------------------------------------
+
+    @property
+    def tree(self):
+        """The ray tree on show (:class:`tracer.PixelTree`), or None; while ``tracing``, the
+        previous one (``tree.pixel`` says whose)."""
+        return self.traced.tree if self.traced is not None else None
+
+    @property
+    def rays(self) -> list:
+        """The tree's rays in tree order: a ray's index is its tag everywhere."""
+        return self.traced.rays if self.traced is not None else []
+
+    @property
+    def tree_scene(self) -> tracer.Scene | None:
+        """The scene the tree on show was traced in (the formulas are filled in from it)."""
+        return self.traced.scene if self.traced is not None else None
+
+    @property
+    def tracing(self) -> bool:
+        """A tree or row of rays has been asked for and has not arrived yet."""
+        return self._requests.pending
+
+    def select_pixel(self, pixel: tuple[int, int] | None) -> None:
+        """Select pixel (i, j) (column i, row j from the top), or none; its tree is traced
+        on the worker and shows once a :meth:`poll` (each frame) or :meth:`wait_idle` takes it."""
+        if pixel is not None:
+            pixel = (int(pixel[0]), int(pixel[1]))
+            w, h = self.scene.image.width, self.scene.image.height
+            if not (0 <= pixel[0] < w and 0 <= pixel[1] < h):
+                raise ValueError(f"pixel ({pixel[0]}, {pixel[1]}) is outside the {w}x{h} image")
+        self._set_rays(None, None)
+        if pixel == self.pixel:
+            return
+        self.pixel = pixel
+        self._ask_for_rays()
+
+    def step_pixel(self, direction: str) -> None:
+        """Move the selection one pixel "left", "right", "up" or "down" (the arrow keys)."""
+        if self.pixel is not None:
+            self.select_pixel(step_pixel(*self.pixel, direction, self.scene.image.width, self.scene.image.height))
+
+    def select_ray(self, index: int | None) -> None:
+        """Pick ray ``index`` of ``rays`` (drawn thicker), or none."""
+        self._set_rays(self._ray_index(index), self.hovered_ray)
+
+    def hover_ray(self, index: int | None) -> None:
+        """The ray under the mouse (drawn thicker than the selected one while hovered)."""
+        self._set_rays(self.selected_ray, self._ray_index(index))
+
+    def _ray_index(self, index):
+        if index is not None and not 0 <= index < len(self.rays):
+            raise ValueError(f"ray {index} is not in the tree: it has rays 0..{len(self.rays) - 1}")
+        return index
+
+    def _set_rays(self, selected, hovered) -> None:
+        highlight = self.hovered_ray if self.hovered_ray is not None else self.selected_ray
+        self.selected_ray, self.hovered_ray = selected, hovered
+        if (hovered if hovered is not None else selected) != highlight:
+            self.lines_revision += 1
+
+    # ---- what is shown ------------------------------------------------------------------
+
+    def set_visible(self, kind: str, on: bool) -> None:
+        """Show or hide one kind of segment: primary, reflected, transmitted, shadow, normal."""
+        _choice("kind", kind, KINDS)
+        if (kind in self.visible) != bool(on):
+            (self.visible.add if on else self.visible.discard)(kind)
+            self.lines_revision += 1
+
+    def set_min_weight(self, weight: float) -> None:
+        """Prune rays (with their subtrees) whose weight is below ``weight``."""
+        weight = float(weight)
+        if not weight >= 0.0:
+            raise ValueError(f"min weight must be >= 0, got {weight}")
+        if weight != self.min_weight:
+            self.min_weight = weight
+            self.lines_revision += 1
+
+    def set_line_mode(self, mode: str) -> None:
+        """Whose primary rays the 3D pane draws: the "pixel"'s, its "row"'s or its "column"'s."""
+        _choice("line mode", mode, LINE_MODES)
+        if mode != self.line_mode:
+            self.line_mode = mode
+            self.lines_revision += 1
+            self._ask_for_primaries()
+
+    def set_theme(self, theme: str) -> None:
+        """"dark" or "light" (for a projector): every colour of the frame and the rays changes."""
+        _choice("theme", theme, THEMES)
+        if theme != self.theme:
+            self.theme = theme
+            self.frame_revision += 1
+            self.lines_revision += 1
+
+    def larger_text(self) -> None:
+        self.font_scale = min(FONT_SCALES[1], self.font_scale * TEXT_STEP)
+
+    def smaller_text(self) -> None:
+        self.font_scale = max(FONT_SCALES[0], self.font_scale / TEXT_STEP)
+
+    def toggle_help(self) -> None:
+        self.show_help = not self.show_help
+
+    def toggle_blackout(self) -> None:
+        """Blank the whole frame (the class looks at the board)."""
+        self.blackout = not self.blackout
+
+    def escape(self) -> None:
+        """Esc: close the help if it is open, else clear the selection."""
+        if self.show_help:
+            self.show_help = False
+        else:
+            self.select_pixel(None)
+
+    def ray_lines(self) -> LineSet:
+        """The segments of the tree on show, and of the row or column of primary rays."""
+        parts = []
+        if self.traced is not None:
+            highlight = self.hovered_ray if self.hovered_ray is not None else self.selected_ray
+            parts.append(tree_lines(self.traced.tree, self.traced.scene, self.radius, self.theme,
+                                    frozenset(self.visible), self.min_weight, highlight))
+        p = self.primaries
+        if self.pixel is not None and p is not None and p.key[0] == self.line_mode:
+            colour = RAY_COLOURS[self.theme]["primary"]
+            parts.append(LineSet.of(p.starts, p.ends, (*colour[:3], 0.6), "primary-row", SOLID, 1.0))
+        return LineSet.join(parts)
+
+    # ---- the observer's camera (the 3D pane) --------------------------------------------
+
+    def reset_view(self) -> None:
+        """The starting view: from behind the eye and above, framing the objects, the eye and
+        the window (the lights may lie outside: their markers and shadow rays lead to them)."""
+        center, radius = scene_extent(self.scene, lights=False)
+        self.orbit = OrbitCamera(center, 1.0, DEFAULT_YAW, DEFAULT_PITCH, up=(0.0, 1.0, 0.0))
+        self.orbit.fit(center, 0.8 * radius)
+
+    def view_from_eye(self) -> None:
+        """Put the observer at the lecture's eye, looking through the window's centre."""
+        self.orbit = view_from_eye(self.scene.camera)
+
+    def rotate_view(self, dx: float, dy: float) -> None:
+        """Orbit as a mouse drag by (dx, dy) pixels would."""
+        self.orbit.rotate(dx, dy)
+
+    def pan_view(self, dx: float, dy: float, pane_height: float) -> None:
+        self.orbit.pan(dx, dy, pane_height)
+
+    def zoom_view(self, steps: float) -> None:
+        self.orbit.zoom(steps)
+
+    # ---- background work ----------------------------------------------------------------
+
+    def _ask_for_rays(self) -> None:
+        """Ask the worker for the selected pixel's tree (a newer request replaces an older)."""
+        if self.pixel is None:
+            self._requests.forget("tree")
+            self._requests.forget("primaries")
+            if self.traced is not None:
+                self.traced = None
+                self.lines_revision += 1
+            return
+        self._requests.ask_tree(self.scene, self.pixel)
+        self._ask_for_primaries()
+
+    def _ask_for_primaries(self) -> None:
+        if self.pixel is None or self.line_mode == "pixel":
+            self._requests.forget("primaries")
+            return
+        key = primaries_key(self.pixel, self.line_mode)
+        p = self.primaries
+        if p is not None and p.scene is self.scene and p.key == key:
+            self._requests.forget("primaries")       # what is on show is what is wanted
+        else:
+            self._requests.ask_primaries(self.scene, self.pixel, self.line_mode, self.radius, key)
+
+    @property
+    def dropped(self) -> int:
+        """Answers of the worker thrown away because a newer request superseded them."""
+        return self._requests.dropped
+
+    def poll(self) -> None:
+        """Take what the background finished (trees, rays) and reload a changed scene file;
+        the frame calls this first."""
+        self._apply_results()
+        if self._watch.due():
+            self.reload_if_changed()
+
+    def _apply_results(self) -> None:
+        for result in self._requests.take():
+            if result.error is not None:
+                self.message = f"tracing failed: {result.error}"
+            elif result.kind == "tree":
+                self.traced = result.value
+                n = len(self.traced.rays)
+                keep = [k if k is not None and k < n else None for k in (self.selected_ray, self.hovered_ray)]
+                self.selected_ray, self.hovered_ray = keep
+                self.lines_revision += 1
+            else:
+                self.primaries = result.value
+                self.lines_revision += 1
+
+    def wait_idle(self, timeout: float | None = None) -> bool:
+        """Block until the trees and rays asked for have arrived and are applied (for
+        scripts, tests and snapshots); False if ``timeout`` seconds ran out first."""
+        done = self._requests.wait_idle(timeout)
+        self._apply_results()
+        return done and not self.tracing
+
+    def wait_image(self, timeout: float | None = None) -> bool:
+        """Block until the image is fully traced; False if ``timeout`` ran out first."""
+        return self.progressive.wait(timeout)
+
+    def close(self) -> None:
+        """Stop both background threads; safe to call twice."""
+        self._requests.close()
+        self.progressive.close()
+
+    # ---- files: the scene file, sessions, pictures --------------------------------------
+
+    def reload_if_changed(self) -> None:
+        """Reload the scene file if it changed on disk (a broken file keeps the scene and says why)."""
+        if self._watch.changed():
+            self.open_scene(self._watch.path)
+
+    def open_path(self, path) -> None:
+        """Open a scene file (.toml) or a session (.json)."""
+        path = Path(path).expanduser()
+        if path.suffix.lower() == ".json":
+            self.open_session(path)
+        else:
+            self.open_scene(path)
+
+    def open_scene(self, path) -> None:
+        """Open a scene file: it becomes what "Reset all" returns to."""
+        path = Path(path)
+        try:
+            scene = tracer.load_scene(path)
+        except SceneError as error:
+            self.message = str(error)
+            self._watch.watch(path)                  # saving the file fixed loads it
+            return
+        self.initial_scene = scene
+        self._take(scene, remember=True, refit=True)
+        self._watch.watch(path)                      # from this version of the file on
+        self.message, self.status = "", f"opened {path}"
+
+    def reload(self) -> None:
+        if self.scene.source is not None:
+            self.open_scene(self.scene.source)
+
+    def save_session(self, path=SESSION_FILE) -> Path:
+        """The scene as edited, the selected pixel and the view, as JSON (viewer.session)."""
+        view = {"yaw": self.orbit.yaw, "pitch": self.orbit.pitch,
+                "target": [float(x) for x in self.orbit.target], "distance": self.orbit.distance}
+        path = session.save_session(path, self.scene, self.pixel, view)
+        self.status = f"saved {path.resolve()}"
+        return path
+
+    def open_session(self, path=SESSION_FILE) -> None:
+        """Open a session: its scene (one undo step), its pixel and its view."""
+        try:
+            opened = session.load_session(path)
+            scene, pixel = opened["scene"], opened["pixel"]
+            if pixel is not None and not (0 <= pixel[0] < scene.image.width and 0 <= pixel[1] < scene.image.height):
+                raise ValueError(f"{path}: pixel {list(pixel)} is outside the "
+                                 f"{scene.image.width}x{scene.image.height} image")
+        except (ValueError, SceneError) as error:
+            self.message = str(error)
+            return
+        self._take(scene, remember=True, refit=True)
+        self.select_pixel(pixel)
+        view = opened["view"]
+        if "yaw" in view and "pitch" in view:      # sessions before "target" saved the angles only
+            self.orbit.yaw, self.orbit.pitch = float(view["yaw"]), float(view["pitch"])
+        if "target" in view and "distance" in view:
+            self.orbit.target, self.orbit.distance = np.array(view["target"], np.float64), float(view["distance"])
+        self.message, self.status = "", f"opened {path}"
+
+    def save_image(self, path) -> None:
+        """The image as traced so far, as PNG."""
+        write_image(path, self.progressive.image, self.scene.render.gamma)
+        self.status = f"saved {path}"
+
+    def ask_frame_shot(self, path) -> None:
+        """Ask the window loop to save the next frame as PNG (it reads the framebuffer)."""
+        self.frame_shot = Path(path)
+
+    def frame_shot_saved(self) -> None:
+        self.status, self.frame_shot = f"saved {self.frame_shot.resolve()}", None
+
+    def show_open_dialog(self, on: bool = True) -> None:
+        self.open_dialog = on
+
+    def set_dialog_path(self, text: str) -> None:
+        self.dialog_path = text
