@@ -13,10 +13,11 @@ import pytest
 
 pytest.importorskip("moderngl")
 import tracer  # noqa: E402
-from viewer.app import layout_for  # noqa: E402
+from viewer.app import Viewer, layout_for  # noqa: E402
 from viewer.cli import take_snapshot  # noqa: E402
+from viewer.state import ViewerState  # noqa: E402
 
-from conftest import gl_target  # noqa: E402
+from conftest import HeldTrace, gl_target  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PRIMARY = np.array([0x56, 0xB4, 0xE9])      # the dark theme's primary-ray colour
@@ -55,12 +56,45 @@ def test_the_snapshot_draws_the_scene_the_frame_and_the_filled_image(snapshots):
 def test_a_selected_pixel_draws_its_ray_tree_in_3d(snapshots):
     plain, picked, viewer = snapshots
     lay = layout_for(1600, 900)
-    assert viewer.tree is not None and viewer.pixel == (100, 150)
+    assert viewer.state.tree is not None and viewer.state.tree.pixel == (100, 150)
     before = colour_count(plain, lay.scene, PRIMARY)
     after = colour_count(picked, lay.scene, PRIMARY)
     assert after > before + 50, (before, after)           # the primary ray is drawn
     # ... and the tree diagram has its nodes, where it was empty before.
     assert colour_count(picked, lay.diagram, PRIMARY) > colour_count(plain, lay.diagram, PRIMARY) + 20
+
+
+def test_a_frame_never_waits_for_a_tree_and_shows_it_once_traced(monkeypatch, whitted):
+    """The tree is held on the worker: frames go on being drawn, saying "tracing"; the
+    frame after it is released polls it in and draws it."""
+    held = HeldTrace([(30, 20)])
+    with gl_target((800, 450)) as target:
+        state = ViewerState(whitted.with_settings(width=64, height=48))
+        viewer = Viewer(state)
+        try:
+            assert state.wait_idle(120) and state.wait_image(60)
+            monkeypatch.setattr("viewer.jobs.trace_pixel", held)
+            target.draw_frame(viewer.frame)
+            empty = target.read_rgb()
+            state.select_pixel((30, 20))
+            held.wait_entered((30, 20))
+            for _ in range(3):
+                target.draw_frame(viewer.frame)        # returns while the tree is held
+            assert state.tracing and state.tree is None and viewer.frame_interval() == 1 / 20
+            held.release((30, 20))
+            deadline = time.monotonic() + 30
+            while state.tree is None:                  # the frame itself polls the worker
+                assert time.monotonic() < deadline, "the tree never arrived"
+                time.sleep(0.01)
+                target.draw_frame(viewer.frame)
+            target.draw_frame(viewer.frame)
+            drawn = target.read_rgb()
+        finally:
+            viewer.close()
+            state.close()
+    lay = layout_for(800, 450)
+    assert colour_count(drawn, lay.diagram, PRIMARY) > colour_count(empty, lay.diagram, PRIMARY) + 20
+    assert colour_count(drawn, lay.scene, PRIMARY) > colour_count(empty, lay.scene, PRIMARY) + 20
 
 
 def test_snapshot_command_writes_a_png(tmp_path):

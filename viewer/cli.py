@@ -53,14 +53,16 @@ def view(argv: list[str]) -> int:
                          "`raytree snapshot` draws the same frame offscreen and `raytree render` the image")
     from viewer.app import Viewer  # noqa: PLC0415
     from viewer.gl.context import Window  # noqa: PLC0415
+    from viewer.state import ViewerState  # noqa: PLC0415
 
     try:
         window = Window("raytree", args.size)
     except RuntimeError as error:
         raise UsageError(f"raytree view: cannot open a window: {error}") from None
-    viewer = Viewer(scene)
+    state = ViewerState(scene)
+    viewer = Viewer(state)
     if args.pixel:
-        viewer.select_pixel(tuple(args.pixel))
+        state.select_pixel(tuple(args.pixel))
     started = time.monotonic()
     try:
         while not window.should_close:
@@ -68,9 +70,9 @@ def view(argv: list[str]) -> int:
             result = window.draw_frame(viewer.frame)
             if result == "fullscreen":
                 window.toggle_fullscreen()
-            if viewer.frame_shot is not None:           # "Save frame as PNG": read before the swap
-                window.save_png(viewer.frame_shot)
-                viewer.status, viewer.frame_shot = f"saved {viewer.frame_shot.resolve()}", None
+            if state.frame_shot is not None:            # "Save frame as PNG": read before the swap
+                window.save_png(state.frame_shot)
+                state.frame_shot_saved()
             last = (result == "quit" or (args.frames is not None and window.frame_count >= args.frames)
                     or (args.seconds is not None and time.monotonic() - started >= args.seconds))
             if last and args.screenshot:
@@ -82,6 +84,7 @@ def view(argv: list[str]) -> int:
             window.wait_events(viewer.frame_interval() - (time.monotonic() - drawn))
     finally:
         viewer.close()
+        state.close()
         window.close()
     return 0
 
@@ -107,25 +110,29 @@ def take_snapshot(scene: tracer.Scene, path, size=(1600, 900), pixel=None, view_
     """Draw the viewer frame for ``scene`` into an EGL framebuffer, the image fully traced."""
     from viewer.app import Viewer  # noqa: PLC0415
     from viewer.gl.context import Offscreen  # noqa: PLC0415
+    from viewer.state import ViewerState  # noqa: PLC0415
 
     if pixel is not None:
         w, h = scene.image.width, scene.image.height
         if not (0 <= pixel[0] < w and 0 <= pixel[1] < h):
             raise UsageError(f"raytree snapshot: --pixel ({pixel[0]}, {pixel[1]}) is outside the {w}x{h} image")
     with Offscreen(size) as target:
-        viewer = Viewer(scene)
+        state = ViewerState(scene)
+        viewer = Viewer(state)
         try:
             if pixel is not None:
-                viewer.select_pixel(pixel)
+                state.select_pixel(pixel)
             if view_from_eye:
-                viewer.view_from_eye()
-            viewer.progressive.wait(timeout=600)
+                state.view_from_eye()
+            state.wait_image(timeout=600)
+            state.wait_idle(timeout=600)           # the pixel's tree, traced off the frame
             for _ in range(3):                     # ImGui settles its layout in a frame or two
                 target.draw_frame(viewer.frame)
             target.save_png(path)
             return target.read_rgb(), viewer
         finally:
             viewer.close()
+            state.close()
 
 
 VIEWER_COMMANDS = {"view": view, "snapshot": snapshot}

@@ -1,0 +1,116 @@
+"""The viewer's menu bar, its open dialog and the help window (the keys).
+
+Each function draws for a :class:`viewer.state.ViewerState` and changes it only through
+its public methods.
+"""
+
+from __future__ import annotations
+
+import time
+
+from imgui_bundle import imgui
+
+from tracer.loader import ASSETS
+from viewer.state import SESSION_FILE
+
+OPEN_DIALOG = "Open a scene or a session"
+KEYS = [
+    ("click", "inspect a pixel's ray tree"), ("arrows", "step the selected pixel"),
+    ("drag / right-drag / wheel", "orbit / pan / zoom the 3D pane"), ("V", "view from the eye"),
+    ("R", "reset the view"), ("F", "fullscreen"), ("B", "blackout"), ("Ctrl+= / Ctrl+-", "text size"),
+    ("Ctrl+Z / Ctrl+Y", "undo / redo"), ("Ctrl+S", "save the session"), ("Ctrl+O", "open a scene or session"),
+    ("Esc", "clear the selection"),
+    ("Ctrl+Q", "quit"),
+    ("?", "this help"),
+]
+
+
+def menu_bar(state) -> None:
+    if not imgui.begin_main_menu_bar():
+        return
+    if imgui.begin_menu("Scene"):
+        _scene_menu(state)
+        imgui.end_menu()
+    if imgui.begin_menu("View"):
+        if imgui.menu_item("View from the eye", "V", False)[0]:
+            state.view_from_eye()
+        if imgui.menu_item("Reset view", "R", False)[0]:
+            state.reset_view()
+        if imgui.menu_item("Projector theme (light)", "", state.theme == "light")[0]:
+            state.set_theme("light" if state.theme == "dark" else "dark")
+        if imgui.menu_item("Larger text", "Ctrl+=", False)[0]:
+            state.larger_text()
+        if imgui.menu_item("Smaller text", "Ctrl+-", False)[0]:
+            state.smaller_text()
+        if imgui.menu_item("Blackout", "B", state.blackout)[0]:
+            state.toggle_blackout()
+        imgui.end_menu()
+    if imgui.begin_menu("Edit"):
+        if imgui.menu_item("Undo", "Ctrl+Z", False, state.can_undo)[0]:
+            state.undo()
+        if imgui.menu_item("Redo", "Ctrl+Y", False, state.can_redo)[0]:
+            state.redo()
+        if imgui.menu_item("Reset all", "", False)[0]:
+            state.reset_all()
+        imgui.end_menu()
+    if imgui.menu_item("Help (?)", "", state.show_help)[0]:
+        state.toggle_help()
+    name = state.scene.source.name if state.scene.source else "scene"
+    imgui.text_disabled(f"   {name}   {state.status}")
+    imgui.end_main_menu_bar()
+
+
+def _scene_menu(state) -> None:
+    if imgui.menu_item("Open file...", "Ctrl+O", False)[0]:
+        state.show_open_dialog()
+    imgui.separator()
+    for path in sorted((ASSETS / "scenes").glob("*.toml")):
+        if imgui.menu_item(f"Open {path.name}", "", False)[0]:
+            state.open_scene(path)
+    if imgui.menu_item("Reload", "", False, state.scene.source is not None)[0]:
+        state.reload()
+    imgui.separator()
+    if imgui.menu_item("Save session", "Ctrl+S", False)[0]:
+        state.save_session()
+    if imgui.menu_item(f"Open session ({SESSION_FILE})", "", False, SESSION_FILE.exists())[0]:
+        state.open_session()
+    if imgui.menu_item("Save frame as PNG", "", False)[0]:
+        state.ask_frame_shot(f"raytree-frame-{time.strftime('%H%M%S')}.png")
+    if imgui.menu_item("Save image as PNG", "", False)[0]:
+        state.save_image(f"raytree-image-{time.strftime('%H%M%S')}.png")
+
+
+def open_dialog(state) -> None:
+    """Open a scene file (.toml) or a session (.json) by its path."""
+    if state.open_dialog and not imgui.is_popup_open(OPEN_DIALOG):
+        imgui.open_popup(OPEN_DIALOG)
+    opened, _ = imgui.begin_popup_modal(OPEN_DIALOG, None, imgui.WindowFlags_.always_auto_resize)
+    if not opened:
+        return
+    imgui.text("Path of a scene file (.toml) or a session (.json):")
+    imgui.set_next_item_width(480)
+    if imgui.is_window_appearing():
+        imgui.set_keyboard_focus_here()
+    entered, text = imgui.input_text("##path", state.dialog_path, imgui.InputTextFlags_.enter_returns_true)
+    state.set_dialog_path(text)
+    if imgui.button("Open") or entered:
+        state.open_path(state.dialog_path)
+        state.show_open_dialog(False)
+        imgui.close_current_popup()
+    imgui.same_line()
+    if imgui.button("Cancel") or imgui.is_key_pressed(imgui.Key.escape):
+        state.show_open_dialog(False)
+        imgui.close_current_popup()
+    imgui.end_popup()
+
+
+def help_window() -> None:
+    imgui.set_next_window_pos(imgui.ImVec2(imgui.get_io().display_size.x / 2, imgui.get_io().display_size.y / 2),
+                              imgui.Cond_.always, imgui.ImVec2(0.5, 0.5))
+    imgui.begin("Keys", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_collapse)
+    for key, what in KEYS:
+        imgui.text(f"{key:>26}   {what}")
+    imgui.separator()
+    imgui.text_disabled("ray colours: primary, reflected, transmitted, shadow, blocked shadow;")
+    imgui.text_disabled("dash styles: solid, dashed, dash-dot, dotted: no meaning rests on colour alone")
+    imgui.end()
