@@ -5,7 +5,8 @@
 - frame time of the whole 1600x900 frame while the tracer works in the background;
 - after a change: time to the first complete coarse image, and to the full 1-sample
   pass, at 640x480 on the default scene (the UI drawing frames meanwhile, and idle);
-- a click: tracing the pixel's tree and building its segments, then one frame;
+- a click: the frame it happens in (the tree is traced on the viewer's worker), and the
+  time until a frame shows the tree (frames drawn back to back meanwhile);
 - 10,000 ray segments: upload and draw.
 Medians of several runs; the machine's other load is part of what is measured.
 """
@@ -24,6 +25,7 @@ import tracer
 from viewer.app import Viewer
 from viewer.gl.context import Offscreen
 from viewer.lines import LineSet
+from viewer.state import ViewerState
 
 
 def frame_ms(target, viewer) -> float:
@@ -33,9 +35,9 @@ def frame_ms(target, viewer) -> float:
     return 1e3 * (time.perf_counter() - start)
 
 
-def until(predicate, target=None, viewer=None, timeout=30.0) -> float:
+def until(predicate, target=None, viewer=None, timeout=30.0, paced=True) -> float:
     """Seconds until predicate() holds; with a target, frames are drawn meanwhile, paced
-    as `raytree view` paces them (Viewer.frame_interval)."""
+    as `raytree view` paces them (Viewer.frame_interval) unless ``paced`` is False."""
     start = time.perf_counter()
     while not predicate():
         if time.perf_counter() - start > timeout:
@@ -44,7 +46,8 @@ def until(predicate, target=None, viewer=None, timeout=30.0) -> float:
             drawn = time.perf_counter()
             target.draw_frame(viewer.frame)
             target.ctx.finish()
-            time.sleep(max(0.0, viewer.frame_interval() - (time.perf_counter() - drawn)))
+            if paced:
+                time.sleep(max(0.0, viewer.frame_interval() - (time.perf_counter() - drawn)))
         else:
             time.sleep(0.001)
     return time.perf_counter() - start
@@ -61,12 +64,14 @@ def main() -> None:
     with Offscreen((1600, 900)) as target:
         print(f"GL: {target.ctx.info['GL_RENDERER']}")
         busy = scene.with_settings(width=640, height=480, samples_per_pixel=16)
-        viewer = Viewer(busy)
+        state = ViewerState(busy)
+        viewer = Viewer(state)
+        state.wait_idle(60)                                     # the ray-tree kernel is loaded
         for _ in range(3):
             target.draw_frame(viewer.frame)
         times = []
         start = time.perf_counter()
-        while time.perf_counter() - start < 4.0 and not viewer.progressive.progress.done:
+        while time.perf_counter() - start < 4.0 and not state.progressive.progress.done:
             times.append(frame_ms(target, viewer))
         print(f"frame 1600x900 while tracing (640x480, 16 spp): median {statistics.median(times):.1f} ms, "
               f"p95 {np.percentile(times, 95):.1f} ms over {len(times)} frames")
@@ -75,26 +80,30 @@ def main() -> None:
             coarse, full = [], []
             for run in range(args.runs):
                 edited = scene.with_settings(width=640, height=480, max_depth=5 if run % 2 else 4)
-                viewer.set_scene(edited)
-                p = viewer.progressive
+                state.set_scene(edited)
+                p = state.progressive
                 kwargs = {"target": target, "viewer": viewer} if drawing else {}
                 coarse.append(until(lambda: p.progress.pass_index >= 1 or p.progress.done, **kwargs))
                 full.append(coarse[-1] + until(lambda: p.progress.pass_index >= 2 or p.progress.done, **kwargs))
             print(f"after a change, {label}: first coarse image {1e3 * statistics.median(coarse):.0f} ms, "
                   f"full 1-sample pass {1e3 * statistics.median(full):.0f} ms (640x480, medians of {args.runs})")
-        viewer.progressive.wait(60)
+        state.wait_image(60)
 
-        clicks = []
+        clicks, shown = [], []
         for k in range(max(args.runs, 5)):
+            pixel = (100 + 37 * k, 150 + 11 * k)
             start = time.perf_counter()
-            viewer.select_pixel((100 + 37 * k, 150 + 11 * k))
+            state.select_pixel(pixel)
             target.draw_frame(viewer.frame)
             target.ctx.finish()
             clicks.append(1e3 * (time.perf_counter() - start))
-        print(f"click a pixel -> its tree traced and drawn: median {statistics.median(clicks):.1f} ms (one frame included)")
+            arrived = until(lambda: state.tree is not None and state.tree.pixel == pixel, target, viewer, paced=False)
+            shown.append(clicks[-1] + 1e3 * arrived)
+        print(f"click a pixel -> the frame it is in: median {statistics.median(clicks):.1f} ms; "
+              f"-> a frame showing its tree: median {statistics.median(shown):.1f} ms")
 
         rng = np.random.default_rng(0)
-        c, r = viewer.center, viewer.radius
+        c, r = state.center, state.radius
         lines = LineSet.of(c + r * rng.uniform(-0.5, 0.5, (10_000, 3)), c + r * rng.uniform(-0.5, 0.5, (10_000, 3)),
                            (0.34, 0.71, 0.91, 1.0), "primary", 0, 1.5)
         start = time.perf_counter()
@@ -106,6 +115,7 @@ def main() -> None:
         print(f"10,000 segments: upload {upload:.1f} ms; frame {base:.1f} ms with them, {without:.1f} ms without "
               f"(+{base - without:.1f} ms, llvmpipe rasterising on the CPU)")
         viewer.close()
+        state.close()
 
 
 if __name__ == "__main__":
