@@ -1,4 +1,4 @@
-"""Scene files: defaults, and every refusal of spec/scene-format.md's "Bad input" list."""
+"""Scene files: defaults, and every refusal of docs/scene-format.md's "Bad input" list."""
 
 import subprocess
 import sys
@@ -138,3 +138,29 @@ def test_with_settings_checks_overrides():
         scene.with_settings(samples_per_pixel=2)
     with pytest.raises(SceneError, match="width"):
         scene.with_settings(width=1)
+
+
+def test_colours_on_a_byte_scale_warn_and_ordinary_ones_do_not():
+    scene = make_scene({"material": {"red": {"color": [217, 38, 25]}, "plain": {"color": [0.9, 0.1, 0.1]}},
+                        "render": {"background": [0.35, 0.6, 0.95]},
+                        "light": [{"position": [0, 5, -5], "intensity": [255, 255, 255]},
+                                  {"position": [0, 5, -5], "intensity": [2, 2, 2]}],
+                        "object": [{**SPHERE, "material": "red"}, {**SPHERE, "material": "plain"}]})
+    assert [w.split(": ", 1)[1] for w in scene.warnings] == [
+        "material 'red': color = [217.0, 38.0, 25.0] has a component above 1: colours are linear "
+        "values from 0 to 1 (for a byte value b write b/255)",
+        "light 0: intensity = [255.0, 255.0, 255.0] looks like a 0-255 value: intensities are linear, "
+        "1 is a full-strength light"]
+    assert tracer.load_scene().warnings == ()
+
+
+@pytest.mark.parametrize("camera, message", [
+    ({"vpn": [0, 0, 1], "up": [0, 0, 2]},
+     "test.toml: [camera]: up [0.0, 0.0, 2.0] is parallel to the view-plane normal n = [0.0, 0.0, 1.0]"),
+    ({"eye": [0, 0, 2]},
+     "test.toml: [camera]: eye must have en < 0 (its third component): the eye sits behind the view plane"),
+])
+def test_camera_refusals_read_as_sentences(camera, message):
+    with pytest.raises(SceneError) as error:
+        make_scene({"camera": camera})
+    assert str(error.value).startswith(message)
