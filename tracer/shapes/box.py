@@ -7,6 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from tracer.kernel.roots import crossings_between
 from tracer.kernel.vec import INF, jit, madd, row3
 
 KEYS = ("min", "max")
@@ -80,12 +81,7 @@ def hit(f, tris, o, d, t_max):
 @jit
 def crossings(f, tris, o, d, t_max):
     t0, t1, _, _ = slabs(row3(f, 0), row3(f, 3), o, d)
-    count, first = 0, INF
-    for t in (t0, t1):
-        if 0.0 < t < t_max:
-            count += 1
-            first = min(first, t)
-    return count, first
+    return crossings_between(t0, t1, t_max)
 
 
 @jit

@@ -11,12 +11,12 @@ stable form.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
+from tracer.kernel.roots import crossings_between, stable_quadratic
 from tracer.kernel.vec import INF, dot, jit, madd, mul, row3, sub, unit
 
 KEYS = ("base", "top", "radius")
@@ -77,11 +77,7 @@ def side_roots(q, d, a, radius):
     disc = big_a * (radius * radius - dot(l, l))
     if disc < 0.0:
         return INF, INF
-    root = -(b + math.copysign(math.sqrt(disc), b))
-    if root == 0.0:
-        return INF, INF
-    t0, t1 = c / root, root / big_a
-    return (t0, t1) if t0 <= t1 else (t1, t0)
+    return stable_quadratic(big_a, b, c, disc)
 
 
 @jit
@@ -126,12 +122,7 @@ def hit(f, tris, o, d, t_max):
 @jit
 def crossings(f, tris, o, d, t_max):
     t0, t1, _, _ = interval(f, o, d)
-    count, first = 0, INF
-    for t in (t0, t1):
-        if 0.0 < t < t_max:
-            count += 1
-            first = min(first, t)
-    return count, first
+    return crossings_between(t0, t1, t_max)
 
 
 @jit

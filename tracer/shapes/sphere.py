@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
+from tracer.kernel.roots import crossings_between, stable_quadratic
 from tracer.kernel.vec import INF, dot, jit, madd, row3, sub, unit
 
 KEYS = ("center", "radius")
@@ -55,12 +55,7 @@ def roots(center, radius, o, d):
     disc = a * (radius * radius - dot(l, l))
     if disc < 0.0:
         return INF, INF
-    q = -(b + math.copysign(math.sqrt(disc), b))
-    if q == 0.0:
-        return INF, INF
-    t0 = c / q
-    t1 = q / a
-    return (t0, t1) if t0 <= t1 else (t1, t0)
+    return stable_quadratic(a, b, c, disc)
 
 
 @jit
@@ -76,12 +71,8 @@ def hit(f, tris, o, d, t_max):
 @jit
 def crossings(f, tris, o, d, t_max):
     """How many of the two roots lie in 0 < t < t_max, and the first of them."""
-    count, first = 0, INF
-    for t in roots(row3(f, 0), f[3], o, d):
-        if 0.0 < t < t_max:
-            count += 1
-            first = min(first, t)
-    return count, first
+    t0, t1 = roots(row3(f, 0), f[3], o, d)
+    return crossings_between(t0, t1, t_max)
 
 
 @jit
