@@ -31,8 +31,8 @@ def test_ray_tree_scene_is_the_tree_of_slides_21_to_23():
     """The pixel its comments name: the eye ray hits Obj 1, whose R ray hits Obj 2, whose
     T ray hits Obj 3, and which casts a lit shadow ray to each of the two lights."""
     scene = tracer.load_scene(Path(tracer.DEFAULT_SCENE).parent / "ray-tree.toml")
-    assert "--pixel 130 107" in scene.source.read_text(encoding="utf-8")
-    root = tracer.trace_pixel(scene, 130, 107).samples[0]
+    assert "--pixel 127 104" in scene.source.read_text(encoding="utf-8")
+    root = tracer.trace_pixel(scene, 127, 104).samples[0]
     assert root.hit.object_name == "Obj 1" and root.hit.kr > 0 and root.hit.kt > 0
     children = {ray.kind: ray for ray in root.children}
     assert set(children) == {"reflected", "transmitted"}
