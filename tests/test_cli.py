@@ -163,3 +163,10 @@ def test_the_tracer_imports_nothing_of_the_viewer_the_lessons_or_gl():
                     vtk.append(str(path.relative_to(ROOT)))
     assert found == []
     assert vtk == ["tracer/shapes/mesh.py"]
+
+
+def test_an_unknown_command_names_every_command_and_the_nearest():
+    run = raytree("rendr")
+    assert run.returncode == 2 and "Traceback" not in run.stderr
+    assert run.stderr.strip() == ("raytree: unknown command 'rendr' (did you mean 'render'?); commands: view, "
+                                  "snapshot, render, inspect, lesson, bench (see raytree --help)")

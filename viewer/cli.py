@@ -16,6 +16,7 @@ from pathlib import Path
 import tracer
 from tracer import cli as tracer_cli
 from tracer.cli import Parser, UsageError
+from tracer.table import did_you_mean
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -165,7 +166,15 @@ def main(argv: list[str] | None = None) -> int:
     if name in ("-h", "--help"):
         print(_help())
         return 0
+    if name not in tracer_cli.COMMANDS:
+        return tracer_cli.run(_unknown, name)
     return tracer_cli.main(argv)
+
+
+def _unknown(name: str) -> int:
+    commands = [*VIEWER_COMMANDS, *tracer_cli.COMMANDS, *NOT_YET]
+    raise UsageError(f"raytree: unknown command '{name}'{did_you_mean(name, commands)}; "
+                     f"commands: {', '.join(commands)} (see raytree --help)")
 
 
 def _not_yet(name: str) -> int:
