@@ -80,7 +80,7 @@ def test_inspect_text_reads_like_the_ray_tree_slide():
     (["inspect", "--pixel", "320", "0"], "outside the 320x240 image"),
     (["inspect"], "--pixel"),
     (["render", "missing.toml", "-o", "x.png"], "missing.toml: no such scene file"),
-    (["frobnicate"], "invalid choice"),
+    (["frobnicate"], "unknown command 'frobnicate'"),
 ])
 def test_bad_arguments_exit_2_with_one_line(tmp_path, args, message):
     run = raytree(*args, cwd=tmp_path)
