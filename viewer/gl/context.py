@@ -24,6 +24,8 @@ import moderngl
 import numpy as np
 from imgui_bundle import imgui
 
+from viewer.fonts import load_fonts
+
 from .imgui_renderer import ImGuiRenderer
 
 #: ``frame(ctx, fbo, width, height)``: issue moderngl draws and imgui calls for one frame;
@@ -47,6 +49,7 @@ class GLTarget:
         imgui.set_current_context(self.imgui_context)
         self.io = imgui.get_io()
         self.io.set_ini_filename(None)  # no imgui.ini written into the working directory
+        self.fonts = load_fonts(self.io)
         self.renderer = ImGuiRenderer(self.ctx)
         self.frame_count = 0
 
