@@ -128,19 +128,27 @@ def diagram(state, rect) -> None:
         imgui.end()
         return
     try:
-        d = layout(state.tree.samples[0], state.rays)
+        d = layout(state.tree.samples[0], state.rays, measure=lambda text: imgui.calc_text_size(text).x)
     except ValueError:
         imgui.text_wrapped(f"this tree is deeper than {MAX_LEVELS} levels: see the inspector's list")
         imgui.end()
         return
-    origin = imgui.get_cursor_screen_pos()
+    line = imgui.get_text_line_height()
+    pad = 2.0 * line
     avail = imgui.get_content_region_avail()
-    pad = 40.0
-    width, height = max(avail.x - 2 * pad, 1), max(avail.y - 2 * pad, 1)
-    dy = height / max(d.levels - 1, 1)
+    # A level is at least a node, its label and an edge label high; wider or deeper
+    # trees than the pane scroll instead of overlapping.
+    dy = max(3.0 * line, (avail.y - 2 * pad) / max(d.levels - 1, 1))
+    imgui.begin_child("tree", (0, 0), 0, imgui.WindowFlags_.horizontal_scrollbar)
+    origin = imgui.get_cursor_screen_pos()
+    spare = max(0.0, imgui.get_content_region_avail().x - 2 * pad - d.width) / 2   # centre a narrow tree
+    imgui.dummy((d.width + 2 * pad, pad + (d.levels - 1) * dy + 2 * line))
 
     def at(x, level):
-        return (origin.x + pad + x * width, origin.y + pad / 2 + level * dy)
+        return (origin.x + pad + spare + x, origin.y + pad / 2 + level * dy)
+
+    def centred(draw, point, colour, label):
+        draw.add_text((point[0] - imgui.calc_text_size(label).x / 2, point[1] + 6), colour, label)
 
     draw = imgui.get_window_draw_list()
     colours = RAY_COLOURS[state.theme]
@@ -148,14 +156,16 @@ def diagram(state, rect) -> None:
     for parent, child, label in d.edges:
         a, b = at(d.nodes[parent].x, d.nodes[parent].level), at(d.nodes[child].x, d.nodes[child].level)
         draw.add_line(a, b, _u32(colours[d.nodes[child].kind]), 2.0)
-        draw.add_text(((a[0] + b[0]) / 2 + 4, (a[1] + b[1]) / 2 - 8), text, label)
+        # the edge's letter 70% of the way down: below the parent's label, above the child
+        draw.add_text((a[0] + (b[0] - a[0]) * 0.7 + 4, a[1] + (b[1] - a[1]) * 0.7 - line / 2), text, label)
     mouse = imgui.get_mouse_pos()
     for leaf in d.leaves:
         a, b = at(d.nodes[leaf.parent].x, d.nodes[leaf.parent].level), at(leaf.x, leaf.level)
         colour = colours["blocked"] if leaf.blocked else colours["shadow"]
         draw.add_line(a, b, _u32(colour), 1.0)
-        draw.add_text((b[0] - 7, b[1] + 2), _u32(colour), leaf.label)
-        if imgui.is_window_hovered() and abs(mouse.x - b[0]) < 10 and abs(mouse.y - b[1] - 8) < 10:
+        draw.add_circle_filled(b, 2.5, _u32(colour))
+        centred(draw, b, _u32(colour), leaf.label)
+        if imgui.is_window_hovered() and abs(mouse.x - b[0]) < 10 and abs(mouse.y - b[1] - line / 2) < line:
             imgui.set_tooltip(f"shadow ray to {leaf.label}: S = {num(leaf.transmittance)}"
                               + (" (blocked)" if leaf.blocked else " (lit)"))
     clicked = imgui.is_mouse_clicked(imgui.MouseButton_.left) and imgui.is_window_hovered()
@@ -163,7 +173,8 @@ def diagram(state, rect) -> None:
         c = at(node.x, node.level)
         selected = tag in (state.selected_ray, state.hovered_ray)
         draw.add_circle_filled(c, 7.0 if selected else 5.0, _u32(colours[node.kind]))
-        draw.add_text((c[0] + 8, c[1] - 7), text, node.label)
+        centred(draw, c, text, node.label)
         if clicked and (mouse.x - c[0]) ** 2 + (mouse.y - c[1]) ** 2 < 100:
             state.select_ray(tag)
+    imgui.end_child()
     imgui.end()
