@@ -31,13 +31,27 @@ def _u32(rgba) -> int:
 
 # ---- the 3D pane's legend and labels -----------------------------------------------------
 
+def backed_text(draw, pos, colour: int, text: str, alpha: float = 0.75) -> None:
+    """Text on a backing of the window colour, so a label stays readable over rays and lines."""
+    size = imgui.calc_text_size(text)
+    back = imgui.get_style_color_vec4(imgui.Col_.window_bg)
+    draw.add_rect_filled((pos[0] - 2, pos[1] - 1), (pos[0] + size.x + 2, pos[1] + size.y + 1),
+                         _u32((back.x, back.y, back.z, alpha)), 3.0)
+    draw.add_text(pos, colour, text)
+
+
 def legend(state, rect) -> None:
-    """Which colour and dash is which ray: no meaning rests on colour alone."""
+    """Which colour and dash is which ray: no meaning rests on colour alone. On a backing
+    panel, so it reads over the checkered floor."""
     x, y, w, h = rect
     draw = imgui.get_window_draw_list()
     colours = RAY_COLOURS[state.theme]
     line = imgui.get_text_line_height() + 2
     top = y + h - line * len(LEGEND) - 6
+    width = 46 + max(imgui.calc_text_size(f"{kind} ({dash})").x for kind, dash in LEGEND) + 8
+    back = imgui.get_style_color_vec4(imgui.Col_.window_bg)
+    draw.add_rect_filled((x + 4, top - 4), (x + width, top + line * len(LEGEND) + 2),
+                         _u32((back.x, back.y, back.z, 0.85)), 4.0)
     for k, (kind, dash) in enumerate(LEGEND):
         yy = top + k * line + line / 2
         for a, b in DASHES.get(dash, DOTS):
@@ -55,7 +69,7 @@ def scene_labels(state, labels, view, proj, rect) -> None:
     draw = imgui.get_window_draw_list()
     for label, (px, py), ok in zip(labels, xy, visible):
         if ok:
-            draw.add_text((px + 4, py - 8), _u32(label.color), label.text)
+            backed_text(draw, (px + 6, py - imgui.get_text_line_height() - 2), _u32(label.color), label.text)
 
 
 # ---- the inspector -----------------------------------------------------------------------
@@ -98,7 +112,7 @@ def inspector(state, rect) -> None:
 
 def _ray_node(state, index: int, ray) -> int | None:
     what = ray.hit.object_name if ray.hit else "sky"
-    label = (f"{'  ' * ray.depth}{ray.kind}{' (TIR)' if ray.tir else ''} -> {what}   w {num(ray.weight)}   "
+    label = (f"{'  ' * min(ray.depth, 12)}{ray.kind}{' (TIR)' if ray.tir else ''} → {what}   w {num(ray.weight)}   "
              f"I {rgb(ray.color, 3)}###ray{index}")
     flags = imgui.TreeNodeFlags_.span_avail_width | (imgui.TreeNodeFlags_.selected if index == state.selected_ray else 0)
     opened = imgui.tree_node_ex(label, flags)
@@ -106,17 +120,34 @@ def _ray_node(state, index: int, ray) -> int | None:
     if imgui.is_item_clicked():
         state.select_ray(index)
     if opened:
-        imgui.text(f"depth {ray.depth}, weight {num(ray.weight)}, origin {rgb(ray.origin)}, direction {rgb(ray.direction)}")
-        if ray.hit:
-            h = ray.hit
-            imgui.text(f"t = {num(h.t, 4)}  point {rgb(h.point)}  normal {rgb(h.normal)}  "
-                       f"{'entering' if h.entering else 'leaving'} {h.object_name}  kr = {num(h.kr)}, kt = {num(h.kt)}")
+        _ray_table(index, ray)
         for line in formula_lines(ray, state.tree_scene):     # the scene the tree was traced in
-            imgui.text(line)
+            imgui.text_wrapped(line)
         if ray.stop:
             imgui.text_disabled(f"stop: {ray.stop}")
         imgui.tree_pop()
     return hovered
+
+
+def _ray_table(index: int, ray) -> None:
+    """The ray's numbers as a two-column table whose values wrap at the pane's edge."""
+    rows = [("ray", f"depth {ray.depth}, weight {num(ray.weight)}"),
+            ("origin", rgb(ray.origin)), ("direction", rgb(ray.direction))]
+    if ray.hit:
+        h = ray.hit
+        rows += [("hit", f"{h.object_name} at t = {num(h.t, 4)}, {'entering' if h.entering else 'leaving'}"),
+                 ("point P", rgb(h.point)), ("normal N", rgb(h.normal)),
+                 ("kr, kt", f"{num(h.kr)}, {num(h.kt)}")]
+    if imgui.begin_table(f"ray numbers {index}", 2, imgui.TableFlags_.sizing_stretch_prop):
+        imgui.table_setup_column("what", imgui.TableColumnFlags_.width_fixed)
+        imgui.table_setup_column("value", imgui.TableColumnFlags_.width_stretch)
+        for what, value in rows:
+            imgui.table_next_row()
+            imgui.table_next_column()
+            imgui.text_disabled(what)
+            imgui.table_next_column()
+            imgui.text_wrapped(value)
+        imgui.end_table()
 
 
 # ---- the tree diagram --------------------------------------------------------------------

@@ -174,7 +174,7 @@ class SceneRenderer:
         self._release_meshes()
         center, radius = scene_extent(scene)
         for obj in scene.objects:
-            positions, normals, indices = object_mesh(obj, 2.0 * radius, center)
+            positions, normals, indices = object_mesh(obj, 1.25 * radius, center)
             m = scene.material_of(obj)
             vbo = self.ctx.buffer(np.hstack([positions, normals]).astype("f4").tobytes())
             ibo = self.ctx.buffer(indices.astype("u4").tobytes())
