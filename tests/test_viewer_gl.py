@@ -106,7 +106,10 @@ def test_app_texture_shown_with_imgui_image(demo_image):
 def test_hidpi_scale_doubles_pixels_not_points(demo_image):
     _, frame1 = demo_image
     rgb2, frame2 = render_demo(size=(1280, 720), scale=2.0)
-    assert frame2.rects == frame1.rects              # layout in points is unchanged
+    # layout in points is unchanged (text advances, rounded at the baked pixel size, within 1 point)
+    assert frame2.rects.keys() == frame1.rects.keys()
+    for key, rect in frame1.rects.items():
+        assert np.allclose(frame2.rects[key], rect, atol=1.0), key
     check_triangles(rgb2, size=(1280, 720))
     check_checker(rgb2, frame2.rects["image"], scale=2.0)
     text = region(rgb2, frame2.rects["text"], scale=2.0)
