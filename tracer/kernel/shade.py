@@ -18,7 +18,7 @@ from tracer.layout import (
 
 @inline
 def offset_size(packed, p, o, t):
-    """How far a secondary ray starts off the surface: OFFSET·(max|packed| + max|O| + t).
+    """How far a secondary ray starts off the surface: OFFSET·(max|P| + max|O| + t), P the hit point.
 
     It scales with the magnitude of the numbers that made the hit point, so the
     rule holds at any scene scale and distance from the origin (Ray Tracing Gems

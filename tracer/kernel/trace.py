@@ -1,6 +1,6 @@
 """The recursive ray tracer (slides 15–27) and the image kernel (slides 11–12, 30–31).
 
-    I(packed) = I_local(packed) + kr·I(P_r) + kt·I(P_t)      (slide 27)
+    I(P) = I_local(P) + kr·I(P_r) + kt·I(P_t)      (slide 27)
 
 Expanding the recursion, a pixel is Σ w·I_local over the rays of its tree plus
 w·background for each ray that leaves the scene, where w is the product of the
