@@ -101,7 +101,7 @@ def test_unreadable_mesh_file_is_refused(tmp_path):
     (tmp_path / "junk.obj").write_bytes(b"\x00\x01 not a mesh")
     path = tmp_path / "scene.toml"
     path.write_text('[[object]]\nshape = "mesh"\nfile = "junk.obj"\n')
-    with pytest.raises(SceneError, match=r"object 0 \(mesh\): file 'junk\.obj'"):
+    with pytest.raises(SceneError, match=r"object 0 \(mesh\): file 'junk\.obj' (holds no triangles|is unreadable)"):
         tracer.load_scene(path)
 
 

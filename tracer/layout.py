@@ -7,8 +7,9 @@ reads them (numba freezes module-level ints as constants), and
 
 # obj_i: per object integers (materials need no index: mat has one row per object).
 #   O_KIND is the shape's code: its index in tracer.shapes.SHAPES.
-O_KIND, O_TRANSFORMED, O_TRI_START, O_TRI_COUNT = range(4)
-OBJ_INT_FIELDS = 4
+#   O_TRI_* and O_BVH_* say which rows of the triangle and node tables are the object's.
+O_KIND, O_TRANSFORMED, O_TRI_START, O_TRI_COUNT, O_BVH_START, O_BVH_COUNT = range(6)
+OBJ_INT_FIELDS = 6
 # obj_f: per object shape numbers (object space), as each shape module's pack() lays them out.
 OBJ_FLOAT_FIELDS = 8
 
@@ -62,7 +63,8 @@ N_TIR, N_STOP, N_SAMPLE = 23, 24, 25
 N_KR, N_KT = 26, 27
 N_OD, N_AMBIENT = 28, 31
 N_SHADOW_FIRST, N_SHADOW_COUNT = 34, 35
-NODE_FIELDS = 36
+N_PART = 36             # where on the object: its triangle, box face or cylinder part
+NODE_FIELDS = 37
 
 # Recorded shadow rays (one row per shadow ray).
 S_NODE, S_LIGHT, S_DIRECTION, S_DISTANCE = 0, 1, 2, 5

@@ -26,6 +26,9 @@ class Packed(NamedTuple):
     obj_fwd: np.ndarray  # (objects, 3, 4) object → world
     obj_nrm: np.ndarray  # (objects, 3, 3) normals object → world: (M⁻¹)ᵀ
     tris: np.ndarray     # (triangles, 3, 3) object-space vertices
+    tri_face: np.ndarray # (triangles,) which face of its object each triangle is
+    bvh_f: np.ndarray    # (nodes, 6) node bounds of the meshes' hierarchies (tracer.shapes.bvh)
+    bvh_i: np.ndarray    # (nodes, 3) skip, first triangle, triangle count
     mat: np.ndarray      # (objects, MAT_FIELDS): each object's material, checker included
     lights: np.ndarray   # (lights, LIGHT_FIELDS)
     fp: np.ndarray       # (FLOAT_FIELDS,)
@@ -42,7 +45,8 @@ def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
     obj_fwd = np.zeros((n, 3, 4))
     obj_nrm = np.zeros((n, 3, 3))
     mat = np.zeros((n, L.MAT_FIELDS))
-    tris, tri_count = [], 0
+    tables = {"triangles": [], "faces": [], "bvh_f": [], "bvh_i": []}
+    tri_count = node_count = 0
     for obj, thing in enumerate(scene.objects):
         obj_i[obj, L.O_KIND] = shapes.code(thing.kind)
         mat[obj] = _material_row(scene.material_of(thing))
@@ -51,19 +55,40 @@ def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
         inverse = np.linalg.inv(forward)
         obj_fwd[obj], obj_inv[obj] = forward[:3], inverse[:3]
         obj_nrm[obj] = inverse[:3, :3].T
-        row, triangles = shapes.of(thing.shape).pack(thing.shape)
+        row, extra = shapes.of(thing.shape).pack(thing.shape)
         obj_f[obj, :len(row)] = row
-        if triangles is not None:
-            obj_i[obj, L.O_TRI_START], obj_i[obj, L.O_TRI_COUNT] = tri_count, len(triangles)
-            tris.append(triangles)
-            tri_count += len(triangles)
+        if "triangles" in extra:
+            obj_i[obj, L.O_TRI_START], obj_i[obj, L.O_TRI_COUNT] = tri_count, len(extra["triangles"])
+            tables["triangles"].append(extra["triangles"])
+            tables["faces"].append(extra["faces"])
+            tri_count += len(extra["triangles"])
+        if "bvh" in extra:
+            bounds, ints = extra["bvh"]
+            obj_i[obj, L.O_BVH_START], obj_i[obj, L.O_BVH_COUNT] = node_count, len(bounds)
+            tables["bvh_f"].append(bounds)
+            tables["bvh_i"].append(ints)
+            node_count += len(bounds)
     lights = np.array([[*l.position, *l.intensity] for l in scene.lights], dtype=np.float64).reshape(-1, L.LIGHT_FIELDS)
     return Packed(
         obj_i=obj_i, obj_f=obj_f, obj_inv=obj_inv, obj_fwd=obj_fwd, obj_nrm=obj_nrm,
-        tris=np.concatenate(tris) if tris else np.zeros((0, 3, 3)),
+        tris=_joined(tables["triangles"], (0, 3, 3), np.float64),
+        tri_face=_joined(tables["faces"], (0,), np.int64),
+        bvh_f=_joined(tables["bvh_f"], (0, 6), np.float64),
+        bvh_i=_joined(tables["bvh_i"], (0, 3), np.int64),
         mat=mat, lights=lights,
         fp=_float_settings(scene, offset_scale), ip=_int_settings(scene),
     )
+def face_of(packed: Packed, obj: int, part: int) -> int | None:
+    """Which face of object ``obj`` the hit ``part`` is, for objects made of triangles."""
+    if packed.obj_i[obj, L.O_TRI_COUNT] == 0:
+        return None
+    return int(packed.tri_face[packed.obj_i[obj, L.O_TRI_START] + part])
+
+
+def _joined(parts: list, empty_shape: tuple, dtype) -> np.ndarray:
+    return np.ascontiguousarray(np.concatenate(parts), dtype=dtype) if parts else np.zeros(empty_shape, dtype)
+
+
 def _material_row(m) -> np.ndarray:
     row = np.zeros(L.MAT_FIELDS)
     row[L.M_COLOR:L.M_COLOR + 3] = m.color

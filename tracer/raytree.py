@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tracer import layout as L
-from tracer.pack import pack
+from tracer.pack import face_of, pack
 from tracer.tracing import record_pixel
 from tracer.scene import Scene
 
@@ -38,6 +38,7 @@ class Hit:
     ambient: list[float]         # ka·Ia·Od
     kr: float
     kt: float
+    triangle: int | None = None  # the face hit, for a triangle or a mesh
 
 
 @dataclass
@@ -123,8 +124,9 @@ def trace_pixel(scene: Scene, i: int, j: int, max_rays: int | None = None) -> Pi
                          f"(columns 0..{width - 1}, rows 0..{height - 1})")
     spp = scene.render.samples_per_pixel
     kwargs = {} if max_rays is None else {"max_rays": max_rays}
-    rgb, nodes, shadows, truncated, counts = record_pixel(pack(scene), i, j, spp, **kwargs)
-    rays = [_ray(scene, row, shadows) for row in nodes]
+    packed = pack(scene)
+    rgb, nodes, shadows, truncated, counts = record_pixel(packed, i, j, spp, **kwargs)
+    rays = [_ray(scene, packed, row, shadows) for row in nodes]
     roots = []
     for ray, row in zip(rays, nodes):
         parent = int(row[L.N_PARENT])
@@ -134,7 +136,7 @@ def trace_pixel(scene: Scene, i: int, j: int, max_rays: int | None = None) -> Pi
                      truncated=truncated, rays=dict(zip(L.KIND_NAMES, (int(c) for c in counts))))
 
 
-def _ray(scene: Scene, row: np.ndarray, shadows: np.ndarray) -> Ray:
+def _ray(scene: Scene, packed, row: np.ndarray, shadows: np.ndarray) -> Ray:
     hit = None
     if row[L.N_HIT]:
         k = int(row[L.N_OBJECT])
@@ -142,7 +144,8 @@ def _ray(scene: Scene, row: np.ndarray, shadows: np.ndarray) -> Ray:
         hit = Hit(t=float(row[L.N_T]), point=_v(row, L.N_POINT), normal=_v(row, L.N_NORMAL),
                   object=k, object_name=obj.label(k), entering=bool(row[L.N_ENTERING]),
                   material=obj.material, surface_color=_v(row, L.N_OD),
-                  ambient=_v(row, L.N_AMBIENT), kr=float(row[L.N_KR]), kt=float(row[L.N_KT]))
+                  ambient=_v(row, L.N_AMBIENT), kr=float(row[L.N_KR]), kt=float(row[L.N_KT]),
+                  triangle=face_of(packed, k, int(row[L.N_PART])))
     first, count = int(row[L.N_SHADOW_FIRST]), int(row[L.N_SHADOW_COUNT])
     return Ray(
         kind=L.KIND_NAMES[int(row[L.N_KIND])], depth=int(row[L.N_DEPTH]),

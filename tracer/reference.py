@@ -34,7 +34,7 @@ from types import FunctionType, ModuleType, SimpleNamespace
 import numpy as np
 
 from tracer.layout import FP_OFFSET, KIND_NAMES
-from tracer.pack import Packed, pack
+from tracer.pack import Packed, face_of, pack
 from tracer.raytree import Hit, PixelTree, Ray, ShadowRay
 from tracer.scene import Material, Scene
 
@@ -311,7 +311,8 @@ def trace(ctx: Context, ray: Ray, leaving: int = -1) -> list[float]:
     ray.local = list(I_local)
     ray.hit = Hit(t=float(t), point=list(p), normal=list(N), object=k, object_name=obj.label(k),
                   entering=entering, material=obj.material, surface_color=list(Od),
-                  ambient=list(ambient_term(m, ctx.scene.render.ambient, Od)), kr=float(m.kr), kt=float(m.kt))
+                  ambient=list(ambient_term(m, ctx.scene.render.ambient, Od)), kr=float(m.kr), kt=float(m.kt),
+                  triangle=face_of(ctx.P, k, part))
 
     # The secondary rays (slides 17–20): T by Snell's law, unless the reflection is total.
     T, tir = None, False

@@ -8,46 +8,63 @@ from :data:`tracer.shapes.SHAPES`, so a new shape needs no line here;
 ``print(tracer.kernel.dispatch.SOURCE)`` shows them. For the sphere, code 0::
 
     if kind == 0:
-        return sphere.hit(packed.obj_f[obj], packed.tris, o, d, t_max)
+        return sphere.hit(packed.obj_f[obj], o, d, t_max)
 
-Triangle shapes are handed their own rows of the triangle table.
+A shape is handed its row and the tables its ``TABLES`` names (a triangle its rows
+of the triangle table, a mesh those and its hierarchy's nodes), nothing else.
 """
 
 from tracer.kernel.vec import affine, dot, inline, linear, unit
-from tracer.layout import O_KIND, O_TRANSFORMED, O_TRI_COUNT, O_TRI_START
+from tracer.layout import O_BVH_COUNT, O_BVH_START, O_KIND, O_TRANSFORMED, O_TRI_COUNT, O_TRI_START
 from tracer.shapes import SHAPES, module
 
 _MODULES = {name: module(name) for name in SHAPES}
 
 
+#: What each packed table hands a shape: its own rows, by the start and count in obj_i.
+_TABLE_ARGUMENTS = {
+    "triangles": ("packed.tris[packed.obj_i[obj, O_TRI_START]:packed.obj_i[obj, O_TRI_START]"
+                  " + packed.obj_i[obj, O_TRI_COUNT]]",),
+    "bvh": ("packed.bvh_f[packed.obj_i[obj, O_BVH_START]:packed.obj_i[obj, O_BVH_START]"
+            " + packed.obj_i[obj, O_BVH_COUNT]]",
+            "packed.bvh_i[packed.obj_i[obj, O_BVH_START]:packed.obj_i[obj, O_BVH_START]"
+            " + packed.obj_i[obj, O_BVH_COUNT]]"),
+}
+
+
 def _generate() -> str:
-    """The branching functions ``_hit``, ``_crossings``, ``_surface``, ``_leaves_for_good``."""
-    def branches(call: str, fallback: str) -> str:
+    """The branching functions ``_hit``, ``_crossings``, ``_occludes``, ``_surface``,
+    ``_leaves_for_good``: for each shape, its function with its row and its tables."""
+    def branches(call: str, fallback: str, optional: str | None = None) -> str:
         lines = []
         for code, name in enumerate(SHAPES):
-            uses_triangles = _MODULES[name].TRIANGLES
-            tris = ("packed.tris[packed.obj_i[obj, O_TRI_START]:packed.obj_i[obj, O_TRI_START]"
-                    " + packed.obj_i[obj, O_TRI_COUNT]]") if uses_triangles else "packed.tris"
-            lines.append(f"    {'if' if code == 0 else 'elif'} kind == {code}:\n"
-                         f"        return {name}.{call.format(tris=tris)}\n")
+            shape = _MODULES[name]
+            args = ", ".join(["packed.obj_f[obj]"] + [a for table in shape.TABLES for a in _TABLE_ARGUMENTS[table]])
+            text = (f"{name}.{call.format(args=args)}" if optional is None or hasattr(shape, optional.split("(")[0])
+                    else call.format(args=args).replace(call.split("(")[0], f"{name}.crossings", 1) + "[0] > 0")
+            lines.append(f"    {'if' if code == 0 else 'elif'} kind == {code}:\n        return {text}\n")
         return "".join(lines) + f"    return {fallback}\n"
     return (
         "def _hit(packed, obj, kind, o, d, t_max):\n"
-        + branches("hit(packed.obj_f[obj], {tris}, o, d, t_max)", "INF, -1")
+        + branches("hit({args}, o, d, t_max)", "INF, -1")
         + "\n\ndef _crossings(packed, obj, kind, o, d, t_max):\n"
-        + branches("crossings(packed.obj_f[obj], {tris}, o, d, t_max)", "0, INF")
+        + branches("crossings({args}, o, d, t_max)", "0, INF")
+        + "\n\ndef _occludes(packed, obj, kind, o, d, t_max):\n"
+        + branches("occludes({args}, o, d, t_max)", "False", optional="occludes")
         + "\n\ndef _surface(packed, obj, kind, part, o, d, t):\n"
-        + branches("surface(packed.obj_f[obj], {tris}, part, o, d, t)", "(INF, INF, INF), (0.0, 0.0, 0.0)")
+        + branches("surface({args}, part, o, d, t)", "(INF, INF, INF), (0.0, 0.0, 0.0)")
         + "\n\ndef _leaves_for_good(kind, outward):\n"
-        + branches("leaves_for_good(outward)", "False")
+        + "".join(f"    {'if' if code == 0 else 'elif'} kind == {code}:\n        return {name}.leaves_for_good(outward)\n"
+                  for code, name in enumerate(SHAPES)) + "    return False\n"
     )
 
 
 SOURCE = _generate()
-_namespace = {"INF": float("inf"), "O_TRI_START": O_TRI_START, "O_TRI_COUNT": O_TRI_COUNT, **_MODULES}
+_namespace = {"INF": float("inf"), "O_TRI_START": O_TRI_START, "O_TRI_COUNT": O_TRI_COUNT,
+              "O_BVH_START": O_BVH_START, "O_BVH_COUNT": O_BVH_COUNT, **_MODULES}
 exec(compile(SOURCE, __file__, "exec"), _namespace)  # noqa: S102 -- our own generated source, shown in SOURCE
-_hit, _crossings, _surface, _leaves_for_good = (
-    inline(_namespace[name]) for name in ("_hit", "_crossings", "_surface", "_leaves_for_good"))
+_hit, _crossings, _occludes, _surface, _leaves_for_good = (
+    inline(_namespace[name]) for name in ("_hit", "_crossings", "_occludes", "_surface", "_leaves_for_good"))
 
 
 @inline
@@ -78,6 +95,14 @@ def crossings(packed, obj, o, d, t_max):
     """
     o, d = to_object(packed, obj, o, d)
     return _crossings(packed, obj, packed.obj_i[obj, O_KIND], o, d, t_max)
+
+
+@inline
+def occludes(packed, obj, o, d, t_max):
+    """Does the segment 0 < t < t_max meet object ``obj`` at all? (A shadow ray past an
+    opaque object needs no more; a mesh stops at the first triangle it finds.)"""
+    o, d = to_object(packed, obj, o, d)
+    return _occludes(packed, obj, packed.obj_i[obj, O_KIND], o, d, t_max)
 
 
 @inline

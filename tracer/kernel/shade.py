@@ -6,7 +6,7 @@ self-intersection rule (docs/model.md, robustness).
 
 import math
 
-from tracer.kernel.dispatch import cannot_rehit, crossings
+from tracer.kernel.dispatch import cannot_rehit, crossings, occludes
 from tracer.kernel.vec import inline, dot, jit, madd, max_abs, mul, norm, put3, row3, sub, unit
 from tracer.layout import (
     FP_AMBIENT, FP_OFFSET, L_INTENSITY, L_POSITION, M_CHECKER, M_CHECKER_SIZE, M_COLOR,
@@ -95,11 +95,18 @@ def shadow_transmittance(packed, o, d, t_light, early_exit, skip):
     """Sₗ: the product of kt over every surface the shadow ray crosses before the light.
 
     Returns (S, first blocker or −1, its t). Shadow rays are not refracted.
-    Object ``skip`` is the one the ray leaves and cannot meet again.
+    Object ``skip`` is the one the ray leaves and cannot meet again. With
+    ``early_exit`` (an image, not a recorded tree) an opaque object only asks
+    whether anything of it lies on the way, and the first one found ends the ray.
     """
     s, blocker, t_block = 1.0, -1, math.inf
     for obj in range(packed.obj_i.shape[0]):
         if obj == skip:
+            continue
+        if early_exit and packed.mat[obj, M_KT] == 0.0:
+            # an opaque surface anywhere on the way is all that matters (any hit, no count)
+            if occludes(packed, obj, o, d, t_light):
+                return 0.0, obj, math.inf
             continue
         count, first = crossings(packed, obj, o, d, t_light)
         if count > 0:

@@ -23,7 +23,7 @@ from tracer.layout import (
     FP_AMBIENT, FP_BACKGROUND, FP_DU, FP_DV, FP_EYE_VCS, FP_EYE_WORLD, FP_MIN_CONTRIBUTION, FP_N, FP_U,
     FP_V, FP_WL, FP_WT, IP_GRID_K, IP_JITTER, IP_MAX_DEPTH, IP_SEED, M_IOR, M_KA, M_KR, M_KT,
     N_AMBIENT, N_DEPTH, N_DIRECTION, N_ENTERING, N_HIT, N_KIND, N_KR, N_KT, N_LOCAL, N_NORMAL,
-    N_OBJECT, N_OD, N_ORIGIN, N_PARENT, N_POINT, N_SAMPLE, N_SHADOW_COUNT, N_SHADOW_FIRST,
+    N_OBJECT, N_OD, N_ORIGIN, N_PARENT, N_PART, N_POINT, N_SAMPLE, N_SHADOW_COUNT, N_SHADOW_FIRST,
     N_STOP, N_T, N_TIR, N_WEIGHT, PRIMARY, RC_NODES, RC_SHADOWS, RC_TRUNCATED,
     REFLECTED, STOP_CONTRIBUTION, STOP_DEPTH, STOP_MISS, TRANSMITTED,
 )
@@ -135,7 +135,7 @@ def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
                 stop = why
         if node >= 0:
             rec = nodes[node]
-            rec[N_HIT], rec[N_T], rec[N_OBJECT] = 1.0, t, obj
+            rec[N_HIT], rec[N_T], rec[N_OBJECT], rec[N_PART] = 1.0, t, obj, part
             rec[N_ENTERING] = 1.0 if entering else 0.0
             put3(rec, N_POINT, p)
             put3(rec, N_NORMAL, N)

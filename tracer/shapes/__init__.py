@@ -4,11 +4,12 @@ A shape module (``sphere``, ``plane``, ``box``, ``triangle``, ``mesh``, ``cylind
 
 - a frozen dataclass (``Sphere``, ``Plane``, ...) whose fields are its scene-file keys (``KEYS``), and
   ``parse(t, warnings)`` that checks them in an ``[[object]]`` table (:class:`tracer.table.Table`);
-- ``pack(shape)``: its row of floats for the kernel, and its triangles (or ``None``,
-  and ``TRIANGLES`` says which);
+- ``pack(shape)``: its row of floats for the kernel, and the tables it needs besides
+  (``TABLES`` names them: ``"triangles"``, and for a mesh its ``"bvh"``);
 - the kernel's part, in object space (numba): ``hit`` (nearest root, slides 13–14),
   ``crossings`` (for shadow rays), ``surface`` (the hit point reprojected and the outward
   normal), and ``leaves_for_good(outward)``, the "cannot meet this surface again" rule;
+  optionally ``occludes`` (any hit at all, for shadow rays past an opaque surface);
 - for the viewer and the loader's warnings: ``preview`` (triangles), ``bounds`` (points
   that bound it, or ``None`` if it is infinite), ``contains``, ``flat_faces``;
 - ``to_table(shape)``: its keys back as scene-file values (sessions, lessons).

@@ -11,8 +11,8 @@ from tracer.kernel.roots import crossings_between
 from tracer.kernel.vec import INF, jit, madd, row3
 
 KEYS = ("min", "max")
-#: Whether the kernel hands this shape its rows of the triangle table.
-TRIANGLES = False
+#: The packed tables the kernel hands this shape besides its row: none.
+TABLES = ()
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,7 @@ def parse(t, warnings: list) -> Box:
 
 def pack(shape: Box):
     """Kernel row: min (0..2), max (3..5)."""
-    return (*shape.min, *shape.max), None
+    return (*shape.min, *shape.max), {}
 
 
 def to_table(shape: Box) -> dict:
@@ -69,7 +69,7 @@ def slabs(lo, hi, o, d):
 
 
 @jit
-def hit(f, tris, o, d, t_max):
+def hit(f, o, d, t_max):
     """The entry face if the box lies ahead, else the exit face (a ray from inside)."""
     t_near, t_far, face_near, face_far = slabs(row3(f, 0), row3(f, 3), o, d)
     t, part = (t_near, face_near) if t_near > 0.0 else (t_far, face_far)
@@ -79,13 +79,13 @@ def hit(f, tris, o, d, t_max):
 
 
 @jit
-def crossings(f, tris, o, d, t_max):
+def crossings(f, o, d, t_max):
     t0, t1, _, _ = slabs(row3(f, 0), row3(f, 3), o, d)
     return crossings_between(t0, t1, t_max)
 
 
 @jit
-def surface(f, tris, part, o, d, t):
+def surface(f, part, o, d, t):
     """The face coordinate set exactly (the others clamped into the box); N = ±axis."""
     p = madd(o, d, t)
     axis, at_max = part // 2, part % 2

@@ -20,8 +20,8 @@ from tracer.kernel.roots import crossings_between, stable_quadratic
 from tracer.kernel.vec import INF, dot, jit, madd, mul, row3, sub, unit
 
 KEYS = ("base", "top", "radius")
-#: Whether the kernel hands this shape its rows of the triangle table.
-TRIANGLES = False
+#: The packed tables the kernel hands this shape besides its row: none.
+TABLES = ()
 #: Parts of the surface, as ``hit`` names them for ``surface``.
 SIDE, BASE_CAP, TOP_CAP = 0, 1, 2
 
@@ -45,7 +45,7 @@ def pack(shape: Cylinder):
     """Kernel row: base (0..2), unit axis a (3..5), height h (6), radius r (7)."""
     axis = np.subtract(shape.top, shape.base)
     height = float(np.linalg.norm(axis / np.abs(axis).max()) * np.abs(axis).max())   # no overflow
-    return (*shape.base, *(axis / height), height, shape.radius), None
+    return (*shape.base, *(axis / height), height, shape.radius), {}
 
 
 def to_table(shape: Cylinder) -> dict:
@@ -110,7 +110,7 @@ def interval(f, o, d):
 
 
 @jit
-def hit(f, tris, o, d, t_max):
+def hit(f, o, d, t_max):
     """The entry point if the cylinder lies ahead, else the exit point (a ray from inside)."""
     t_near, t_far, part_near, part_far = interval(f, o, d)
     t, part = (t_near, part_near) if t_near > 0.0 else (t_far, part_far)
@@ -120,13 +120,13 @@ def hit(f, tris, o, d, t_max):
 
 
 @jit
-def crossings(f, tris, o, d, t_max):
+def crossings(f, o, d, t_max):
     t0, t1, _, _ = interval(f, o, d)
     return crossings_between(t0, t1, t_max)
 
 
 @jit
-def surface(f, tris, part, o, d, t):
+def surface(f, part, o, d, t):
     """The hit point reprojected onto the part it lies on, and the outward normal there:
     side p ← foot + r·N with N = unit(q⊥); base cap N = −a; top cap N = +a."""
     base, a, height, radius = row3(f, 0), row3(f, 3), f[6], f[7]

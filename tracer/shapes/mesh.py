@@ -1,25 +1,28 @@
 """A triangle mesh: vertices and faces written inline or read from a file (through pyvista).
 
-Its triangles are met by the same watertight test as a lone triangle, after a test
-against the mesh's bounding box.
+Its triangles are met by the same watertight test as a lone triangle; a bounding
+volume hierarchy (:mod:`tracer.shapes.bvh`) leaves out the ones a ray cannot meet.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 
-from tracer.kernel.vec import INF, jit, row3
-from tracer.shapes.box import slabs
-from tracer.shapes.triangle import count, doubled_areas, nearest, point_and_normal, triangles_preview, vertex_list
-from tracer.table import show
+from tracer.kernel.scratch import STACK, get, put, stack_slots
+from tracer.kernel.vec import INF, inline, jit
+from tracer.shapes import bvh
+from tracer.shapes.triangle import doubled_areas, point_and_normal, shear, sheared, triangles_preview, vertex_list
+from tracer.table import SceneError, show
 
 KEYS = ("file", "vertices", "faces")
-#: Whether the kernel hands this shape its rows of the triangle table.
-TRIANGLES = True
+#: The packed tables the kernel hands this shape besides its row: its rows of the
+#: triangle table, and its hierarchy's nodes (bounds, and skip / first / count).
+TABLES = ("triangles", "bvh")
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,26 +65,46 @@ def parse(t, warnings: list) -> Mesh:
 
 
 def _read_file(t):
+    """The vertices and triangles of the mesh file ``file`` names: any format pyvista reads
+    (PLY, OBJ, STL, VTK/VTP, glTF, ...), its surface triangulated."""
     value = t.string("file", None)
     path = Path(value) if Path(value).is_absolute() else t.base / value
     if not path.is_file():
         t.fail(f"'{value}' not found (looked for {path}; paths are relative to the scene file)", "file")
+    data = read_surface(path, lambda why: t.fail(f"'{value}' {why}", "file"))
+    return data
+
+
+def read_surface(path: Path, fail) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (V, 3), faces (F, 3)) of the mesh file at ``path``; ``fail(why)`` refuses it."""
+    import pyvista  # noqa: PLC0415 -- heavy (VTK): only where a mesh file is read
+    from vtkmodules.vtkCommonCore import vtkObject  # noqa: PLC0415
+
+    vtkObject.GlobalWarningDisplayOff()         # a bad file is our one-line refusal, not VTK's log
     try:
-        import pyvista  # noqa: PLC0415 -- heavy (VTK): only where a mesh file is read
-    except ImportError:
-        t.fail(f"'{value}': reading mesh files needs pyvista (pip install 'raytree[meshes]')", "file")
-    try:
-        mesh = pyvista.read(path).extract_surface().triangulate()
+        data = pyvista.read(path)
+        if isinstance(data, pyvista.MultiBlock):        # glTF and other scene formats: every part
+            data = data.combine()
+        if data is None or data.n_cells == 0:
+            fail("holds no triangles: it is empty, or not a mesh pyvista can read")
+        surface = data.extract_surface(algorithm="dataset_surface").triangulate()
+    except SceneError:
+        raise
     except Exception as error:  # noqa: BLE001 -- any reader failure is an unreadable file
-        t.fail(f"'{value}' is unreadable as a mesh: {error}", "file")
-    faces = mesh.faces.reshape(-1, 4)[:, 1:]
-    return np.asarray(mesh.points, dtype=np.float64), np.asarray(faces, dtype=np.int64)
+        fail(f"is unreadable as a mesh: {error}")
+    faces = surface.faces.reshape(-1, 4)[:, 1:]
+    if not len(faces):
+        fail("holds no triangles: it is empty, or not a mesh pyvista can read")
+    return np.asarray(surface.points, dtype=np.float64), np.asarray(faces, dtype=np.int64)
 
 
 def pack(shape: Mesh):
-    """Kernel row: bounds min (0..2), max (3..5); the triangles in the triangle table."""
-    corners = np.asarray(shape.vertices)[np.asarray(shape.faces)].reshape(-1, 3, 3)
-    return (*corners.reshape(-1, 3).min(0), *corners.reshape(-1, 3).max(0)), corners
+    """Kernel row: bounds min (0..2), max (3..5); the triangles in leaf order in the
+    triangle table, with the face each one is, and the hierarchy's nodes."""
+    triangles = np.asarray(shape.vertices, np.float64)[np.asarray(shape.faces)].reshape(-1, 3, 3)
+    bounds, ints, order = bvh.build(triangles)
+    return ((*triangles.reshape(-1, 3).min(0), *triangles.reshape(-1, 3).max(0)),
+            {"triangles": triangles[order], "faces": order, "bvh": (bounds, ints)})
 
 
 def to_table(shape: Mesh) -> dict:
@@ -89,29 +112,128 @@ def to_table(shape: Mesh) -> dict:
             "faces": np.asarray(shape.faces, int).tolist()}
 
 
-@jit
-def in_bounds(f, o, d, t_max):
-    """Does the segment 0 ≤ t ≤ t_max meet the mesh's bounding box?"""
-    t_near, t_far, _, _ = slabs(row3(f, 0), row3(f, 3), o, d)
-    return t_near <= t_max and t_far >= 0.0
+#: Slack on a box's far side: the slab test's rounding must never cut off a triangle
+#: the ray meets at its edge (pbrt-v4 §6.8: 1 + 2γ₃).
+BOX_SLACK = 1.0 + 6.7e-16
+
+
+#: Stands in for 1/0 on an axis the ray does not move along: 0·(1/0) would be NaN, while
+#: 0·HUGE is 0 and anything else ·HUGE is beyond any box, so the slab test needs no branch.
+HUGE = 1e300
+
+
+@inline
+def ray_boxes(d):
+    """A ray's constants for the box test: 1/d per axis (±HUGE where d is 0), and the
+    columns of a box's near and far planes on each axis (min near where d ≥ 0)."""
+    inv = (1.0 / d[0] if d[0] != 0.0 else math.copysign(HUGE, d[0]),
+           1.0 / d[1] if d[1] != 0.0 else math.copysign(HUGE, d[1]),
+           1.0 / d[2] if d[2] != 0.0 else math.copysign(HUGE, d[2]))
+    near = (0 if inv[0] >= 0.0 else 3, 1 if inv[1] >= 0.0 else 4, 2 if inv[2] >= 0.0 else 5)
+    far = (3 - near[0] if near[0] == 0 else 0, 5 - near[1] if near[1] == 1 else 1, 7 - near[2] if near[2] == 2 else 2)
+    return inv, near, far
+
+
+@inline
+def box_entry(nodes_f, node, o, inv, near, far, t_max):
+    """Where the segment 0 ≤ t ≤ t_max enters the box of ``node`` (min 0..2, max 3..5),
+    or inf if it misses it: the slab test without branches, the far side widened by
+    BOX_SLACK so that rounding never loses a triangle on the box's edge."""
+    t0 = max(max((nodes_f[node, near[0]] - o[0]) * inv[0], (nodes_f[node, near[1]] - o[1]) * inv[1]),
+             max((nodes_f[node, near[2]] - o[2]) * inv[2], 0.0))
+    t1 = min(min((nodes_f[node, far[0]] - o[0]) * inv[0], (nodes_f[node, far[1]] - o[1]) * inv[1]),
+             min((nodes_f[node, far[2]] - o[2]) * inv[2], t_max)) * BOX_SLACK
+    return t0 if t0 <= t1 else INF
 
 
 @jit
-def hit(f, tris, o, d, t_max):
-    if not in_bounds(f, o, d, t_max):
+def hit(f, tris, nodes_f, nodes_i, o, d, t_max):
+    """The nearest triangle with 0 < t < t_max, as (t, its index); (inf, −1) if none.
+
+    Near child first, the far one kept on a stack: once a hit is found, every box
+    that begins beyond it is left out.
+    """
+    inv, near, far = ray_boxes(d)
+    kx, ky, kz, sx, sy, sz = shear(d)
+    ok = (o[kx], o[ky], o[kz])
+    t, part = t_max, -1
+    stack = stack_slots(STACK)
+    top = 0
+    node = 0 if box_entry(nodes_f, 0, o, inv, near, far, t) < INF else -1
+    while node >= 0:
+        count = nodes_i[node, bvh.N_COUNT]
+        if count > 0:                                   # a leaf: its triangles
+            first = nodes_i[node, bvh.N_FIRST]
+            for index in range(first, first + count):
+                ti = sheared(tris, index, ok, kx, ky, kz, sx, sy, sz)
+                if 0.0 < ti < t:
+                    t, part = ti, index
+            node = -1
+        else:                                           # children: node + 1 and its skip
+            left = node + 1
+            right = nodes_i[left, bvh.N_SKIP]
+            t_left = box_entry(nodes_f, left, o, inv, near, far, t)
+            t_right = box_entry(nodes_f, right, o, inv, near, far, t)
+            if t_right < t_left:
+                left, right, t_left, t_right = right, left, t_right, t_left
+            node = left if t_left < INF else -1
+            if t_right < INF:
+                put(stack, top, right)
+                top += 1
+        while node < 0 and top > 0:                     # the next far child still ahead
+            top -= 1
+            candidate = get(stack, top)
+            if box_entry(nodes_f, candidate, o, inv, near, far, t) < INF:
+                node = candidate
+    if part < 0:
         return INF, -1
-    return nearest(tris, o, d, t_max)
+    return t, part
 
 
 @jit
-def crossings(f, tris, o, d, t_max):
-    if not in_bounds(f, o, d, t_max):
-        return 0, INF
-    return count(tris, o, d, t_max)
+def crossings(f, tris, nodes_f, nodes_i, o, d, t_max):
+    """How many triangles the segment 0 < t < t_max crosses, and the first t."""
+    inv, near, far = ray_boxes(d)
+    kx, ky, kz, sx, sy, sz = shear(d)
+    ok = (o[kx], o[ky], o[kz])
+    count, first_t = 0, INF
+    node = 0
+    while node < nodes_i.shape[0]:
+        if box_entry(nodes_f, node, o, inv, near, far, t_max) == INF:
+            node = nodes_i[node, bvh.N_SKIP]
+            continue
+        first = nodes_i[node, bvh.N_FIRST]
+        for index in range(first, first + nodes_i[node, bvh.N_COUNT]):
+            ti = sheared(tris, index, ok, kx, ky, kz, sx, sy, sz)
+            if 0.0 < ti < t_max:
+                count += 1
+                first_t = min(first_t, ti)
+        node += 1
+    return count, first_t
 
 
 @jit
-def surface(f, tris, part, o, d, t):
+def occludes(f, tris, nodes_f, nodes_i, o, d, t_max):
+    """Does any triangle lie on the segment 0 < t < t_max? Stops at the first one found
+    (a shadow ray past an opaque mesh needs no more)."""
+    inv, near, far = ray_boxes(d)
+    kx, ky, kz, sx, sy, sz = shear(d)
+    ok = (o[kx], o[ky], o[kz])
+    node = 0
+    while node < nodes_i.shape[0]:
+        if box_entry(nodes_f, node, o, inv, near, far, t_max) == INF:
+            node = nodes_i[node, bvh.N_SKIP]
+            continue
+        first = nodes_i[node, bvh.N_FIRST]
+        for index in range(first, first + nodes_i[node, bvh.N_COUNT]):
+            if 0.0 < sheared(tris, index, ok, kx, ky, kz, sx, sy, sz) < t_max:
+                return True
+        node += 1
+    return False
+
+
+@jit
+def surface(f, tris, nodes_f, nodes_i, part, o, d, t):
     return point_and_normal(tris, part, o, d, t)
 
 

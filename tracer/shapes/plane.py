@@ -10,8 +10,8 @@ import numpy as np
 from tracer.kernel.vec import INF, dot, jit, madd, row3, sub
 
 KEYS = ("point", "normal")
-#: Whether the kernel hands this shape its rows of the triangle table.
-TRIANGLES = False
+#: The packed tables the kernel hands this shape besides its row: none.
+TABLES = ()
 
 
 @dataclass(frozen=True)
@@ -29,7 +29,7 @@ def parse(t, warnings: list) -> Plane:
 
 def pack(shape: Plane):
     """Kernel row: point q (0..2), unit normal n (3..5)."""
-    return (*shape.point, *shape.normal), None
+    return (*shape.point, *shape.normal), {}
 
 
 def to_table(shape: Plane) -> dict:
@@ -51,7 +51,7 @@ def root(point, normal, o, d):
 
 
 @jit
-def hit(f, tris, o, d, t_max):
+def hit(f, o, d, t_max):
     t = root(row3(f, 0), row3(f, 3), o, d)
     if 0.0 < t < t_max:
         return t, 0
@@ -59,7 +59,7 @@ def hit(f, tris, o, d, t_max):
 
 
 @jit
-def crossings(f, tris, o, d, t_max):
+def crossings(f, o, d, t_max):
     t = root(row3(f, 0), row3(f, 3), o, d)
     if 0.0 < t < t_max:
         return 1, t
@@ -67,7 +67,7 @@ def crossings(f, tris, o, d, t_max):
 
 
 @jit
-def surface(f, tris, part, o, d, t):
+def surface(f, part, o, d, t):
     """p ← p − (n·(p − q))n (reprojected onto the plane); N = n."""
     q, n = row3(f, 0), row3(f, 3)
     p = madd(o, d, t)

@@ -11,8 +11,8 @@ from tracer.kernel.roots import crossings_between, stable_quadratic
 from tracer.kernel.vec import INF, dot, jit, madd, row3, sub, unit
 
 KEYS = ("center", "radius")
-#: Whether the kernel hands this shape its rows of the triangle table.
-TRIANGLES = False
+#: The packed tables the kernel hands this shape besides its row: none.
+TABLES = ()
 
 
 @dataclass(frozen=True)
@@ -28,7 +28,7 @@ def parse(t, warnings: list) -> Sphere:
 
 def pack(shape: Sphere):
     """Kernel row: centre (0..2), radius (3)."""
-    return (*shape.center, shape.radius), None
+    return (*shape.center, shape.radius), {}
 
 
 def to_table(shape: Sphere) -> dict:
@@ -59,7 +59,7 @@ def roots(center, radius, o, d):
 
 
 @jit
-def hit(f, tris, o, d, t_max):
+def hit(f, o, d, t_max):
     """Nearest root with 0 < t < t_max, as (t, part = 0); (inf, −1) if none."""
     t0, t1 = roots(row3(f, 0), f[3], o, d)
     t = t0 if t0 > 0.0 else t1
@@ -69,14 +69,14 @@ def hit(f, tris, o, d, t_max):
 
 
 @jit
-def crossings(f, tris, o, d, t_max):
+def crossings(f, o, d, t_max):
     """How many of the two roots lie in 0 < t < t_max, and the first of them."""
     t0, t1 = roots(row3(f, 0), f[3], o, d)
     return crossings_between(t0, t1, t_max)
 
 
 @jit
-def surface(f, tris, part, o, d, t):
+def surface(f, part, o, d, t):
     """p ← c + r(p − c)/|p − c| (reprojected onto the sphere); N = (p − c)/r."""
     center, radius = row3(f, 0), f[3]
     n = unit(sub(madd(o, d, t), center))

@@ -7,12 +7,13 @@ from typing import ClassVar
 
 import numpy as np
 
-from tracer.kernel.vec import INF, cross, jit, madd, mul, sub, unit
+from tracer.kernel.vec import INF, cross, inline, jit, madd, mul, sub, unit
 from tracer.table import show
 
 KEYS = ("vertices",)
-#: Whether the kernel hands this shape its rows of the triangle table.
-TRIANGLES = True
+#: The packed tables the kernel hands this shape besides its row: its rows of the
+#: triangle table.
+TABLES = ("triangles",)
 
 
 @dataclass(frozen=True)
@@ -44,9 +45,11 @@ def doubled_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 def pack(shape: Triangle):
-    """Kernel row: bounds min (0..2), max (3..5); the triangle itself in the triangle table."""
+    """Kernel row: bounds min (0..2), max (3..5); the triangle itself in the triangle table
+    (it is face 0)."""
     corners = np.array(shape.vertices, np.float64).reshape(1, 3, 3)
-    return (*corners.reshape(-1, 3).min(0), *corners.reshape(-1, 3).max(0)), corners
+    return ((*corners.reshape(-1, 3).min(0), *corners.reshape(-1, 3).max(0)),
+            {"triangles": corners, "faces": np.zeros(1, np.int64)})
 
 
 def to_table(shape: Triangle) -> dict:
@@ -85,6 +88,45 @@ def watertight(a, b, c, o, d):
         return INF, 0.0, 0.0, 0.0, 0.0
     t_scaled = (u * pa[kz] + v * pb[kz] + w * pc[kz]) * sz
     return t_scaled / det, u, v, w, det
+
+
+@inline
+def shear(d):
+    """The watertight test's per-ray constants (Woop, Benthin & Wald §3): kz the axis
+    where |d| is largest, kx, ky the other two (swapped when d_kz < 0, to keep the
+    winding), and the shear sx, sy, sz that takes d to +z."""
+    kz = 0
+    if abs(d[1]) > abs(d[kz]):
+        kz = 1
+    if abs(d[2]) > abs(d[kz]):
+        kz = 2
+    kx = (kz + 1) % 3
+    ky = (kx + 1) % 3
+    if d[kz] < 0.0:
+        kx, ky = ky, kx
+    return kx, ky, kz, d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]
+
+
+@inline
+def sheared(tris, index, o, kx, ky, kz, sx, sy, sz):
+    """The watertight test of triangle ``index`` of ``tris`` for a ray already sheared
+    (:func:`shear`): the same numbers, in the same order, as :func:`watertight`, read
+    straight from the table. Returns t, or inf for a miss."""
+    pax, pay, paz = tris[index, 0, kx] - o[0], tris[index, 0, ky] - o[1], tris[index, 0, kz] - o[2]
+    pbx, pby, pbz = tris[index, 1, kx] - o[0], tris[index, 1, ky] - o[1], tris[index, 1, kz] - o[2]
+    pcx, pcy, pcz = tris[index, 2, kx] - o[0], tris[index, 2, ky] - o[1], tris[index, 2, kz] - o[2]
+    ax, ay = pax - sx * paz, pay - sy * paz
+    bx, by = pbx - sx * pbz, pby - sy * pbz
+    cx, cy = pcx - sx * pcz, pcy - sy * pcz
+    u = cx * by - cy * bx
+    v = ax * cy - ay * cx
+    w = bx * ay - by * ax
+    if (u < 0.0 or v < 0.0 or w < 0.0) and (u > 0.0 or v > 0.0 or w > 0.0):
+        return INF
+    det = u + v + w
+    if det == 0.0:
+        return INF
+    return (u * paz + v * pbz + w * pcz) * sz / det
 
 
 @jit
