@@ -54,7 +54,7 @@ def test_the_walks_give_what_testing_every_triangle_gives(seed):
     triangles = random_mesh(400, seed)
     row, tables = mesh.pack(mesh.Mesh(triangles.reshape(-1, 3), np.arange(1200).reshape(-1, 3)))
     tris, (nodes_f, nodes_i), faces = tables["triangles"], tables["bvh"], tables["faces"]
-    f = np.array(row, float)
+    f, flat = np.array(row, float), np.zeros((0, 3, 3))           # a flat mesh: no normal table
     rng = np.random.default_rng(seed)
     for _ in range(300):
         o = tuple(rng.uniform(-3, 3, 3))
@@ -63,14 +63,14 @@ def test_the_walks_give_what_testing_every_triangle_gives(seed):
             d = tuple(np.where(np.arange(3) == rng.integers(3), np.sign(rng.normal()) or 1.0, 0.0))
         t_max = math.inf if rng.random() < 0.5 else float(rng.uniform(0.5, 6))
         ts, ahead = brute_force(tris, o, d, t_max)
-        t, part = mesh.hit(f, tris, nodes_f, nodes_i, o, d, t_max)
+        t, part = mesh.hit(f, tris, nodes_f, nodes_i, flat, o, d, t_max)
         if ahead.any():
             assert t == ts[ahead].min() and ts[part] == t       # the same t, a triangle at it
         else:
             assert (t, part) == (math.inf, -1)
-        count, first = mesh.crossings(f, tris, nodes_f, nodes_i, o, d, t_max)
+        count, first = mesh.crossings(f, tris, nodes_f, nodes_i, flat, o, d, t_max)
         assert count == ahead.sum() and first == (ts[ahead].min() if ahead.any() else math.inf)
-        assert mesh.occludes(f, tris, nodes_f, nodes_i, o, d, t_max) == bool(ahead.any())
+        assert mesh.occludes(f, tris, nodes_f, nodes_i, flat, o, d, t_max) == bool(ahead.any())
     assert sorted(faces) == list(range(400))
 
 
@@ -100,3 +100,64 @@ def test_a_ray_tree_names_the_face_it_hit():
     upper = tracer.trace_pixel(scene, 4, 0).samples[0].hit          # world (−x, +y): the second
     assert (lower.triangle, upper.triangle) == (0, 1)
     assert tracer.trace_pixel(scene, 2, 0).to_json()["samples"][0]["hit"]["triangle"] in (0, 1)
+
+
+def coarse_ball(slices=10, stacks=6):
+    """A UV sphere of radius 0.9 at (0, 0, 3) with few facets: (vertices, faces), CCW from outside."""
+    phi, theta = np.meshgrid(np.linspace(0, np.pi, stacks + 1), np.linspace(0, 2 * np.pi, slices + 1), indexing="ij")
+    n = np.stack([np.sin(phi) * np.cos(theta), np.cos(phi), np.sin(phi) * np.sin(theta)], -1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(stacks), np.arange(slices), indexing="ij")
+    a, b = (i * (slices + 1) + j).ravel(), (i * (slices + 1) + j + 1).ravel()
+    c, d = a + slices + 1, b + slices + 1
+    faces = np.concatenate([np.stack([a, b, c], -1)[i.ravel() > 0], np.stack([b, d, c], -1)[i.ravel() < stacks - 1]])
+    return 0.9 * n + [0.0, 0.0, 3.0], faces
+
+
+def smooth_ball(smooth: bool, kt: float = 0.0):
+    vertices, faces = coarse_ball()
+    return make_scene({
+        "camera": {"vpn": [0, 0, 1], "eye": [0, 0, -3], "window": [-0.8, 0.8, -0.6, 0.6]},
+        "image": {"width": 48, "height": 36}, "render": {"max_depth": 2},
+        "light": [{"position": [2, 3, -3]}],
+        "material": {"m": {"kr": 0.3, "kt": kt, "ior": 1.4, "ks": 0.4, "shininess": 20}},
+        "object": [{"shape": "mesh", "material": "m", "smooth": smooth,
+                    "vertices": vertices.tolist(), "faces": faces.tolist()},
+                   {"shape": "plane", "point": [0, -1, 0], "normal": [0, 1, 0]}]})
+
+
+def test_a_smooth_mesh_shades_with_interpolated_normals():
+    flat, smooth = tracer.render(smooth_ball(False)).image, tracer.render(smooth_ball(True)).image
+    assert np.isfinite(smooth).all()
+    # flat facets are flat patches with creases between them (large second differences);
+    # interpolated normals shade the ball smoothly
+    creases = [np.abs(np.diff(im.sum(-1)[8:28, 12:36], 2, axis=1)).mean() for im in (flat, smooth)]
+    assert creases[1] < 0.6 * creases[0], creases
+
+
+def test_a_smooth_normal_never_sends_a_ray_through_the_geometric_surface():
+    """Reflected rays leave above the hit triangle's plane and transmitted ones below it,
+    even at the silhouette, where reflecting about the interpolated normal alone would
+    point into the surface (that happens here, so the guard is exercised)."""
+    vertices, faces = coarse_ball()
+    scene = smooth_ball(True, kt=0.5)
+    bent = 0
+    for i in range(48):
+        for j in range(36):
+            for ray in tracer.trace_pixel(scene, i, j).walk():
+                if ray.hit is None or ray.hit.object != 0:
+                    continue
+                a, b, c = vertices[faces[ray.hit.triangle]]
+                ng = np.cross(b - a, c - a)
+                ng *= -np.sign(ng @ ray.direction) / np.linalg.norm(ng)      # facing the ray
+                n, d = np.array(ray.hit.normal), np.array(ray.direction)
+                bent += (d - 2 * (d @ n) * n) @ ng <= 0
+                for child in ray.children:
+                    side = np.array(child.direction) @ ng
+                    assert side > 0 if child.kind == "reflected" else side < 0, (i, j, child.kind)
+    assert bent > 0, "no silhouette ray where the smooth normal alone would have gone wrong"
+
+
+def test_the_readable_tracer_follows_the_smooth_normals_too():
+    import tracer.reference
+    small = smooth_ball(True, kt=0.5).with_settings(width=16, height=12)
+    assert np.abs(tracer.reference.render(small) - tracer.render(small).image).max() < 1e-12

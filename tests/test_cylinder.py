@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import tracer
@@ -19,7 +19,7 @@ from tracer.writer import scene_to_dict
 from conftest import make_scene
 
 SEEDED = settings(derandomize=True, deadline=None, max_examples=200,
-                  suppress_health_check=[HealthCheck.too_slow])
+                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 UPRIGHT = {"shape": "cylinder", "base": [0.0, 0.0, 0.0], "top": [0.0, 2.0, 0.0], "radius": 1.0}
 
 
@@ -127,7 +127,10 @@ def test_every_hit_lies_on_the_surface_first_and_every_miss_misses(case):
 @given(rays(), st.integers(-8, 16))
 def test_a_spawned_ray_never_meets_the_cylinder_it_leaves(case, k):
     """At scale 2^k, through first_hit with nothing skipped: a reflected ray leaving the
-    surface outwards meets nothing; an inward one meets the far wall, not t ≈ 0."""
+    surface outwards meets nothing; an inward one meets the far wall, not t ≈ 0.
+
+    Left out: grazing hits (d·N = 0: the "reflection" is the ray itself, along the
+    surface) and hits on the rim where the side meets a cap (no one normal there)."""
     obj, o, d = case
     s = 2.0 ** k
     obj = {**obj, "base": (np.array(obj["base"]) * s).tolist(), "top": (np.array(obj["top"]) * s).tolist(),
@@ -137,6 +140,15 @@ def test_a_spawned_ray_never_meets_the_cylinder_it_leaves(case, k):
     if result is None:
         return
     t, part, p, n = result
+    base, top = np.array(obj["base"]), np.array(obj["top"])
+    a = (top - base) / np.linalg.norm(top - base)
+    along = (p - base) @ a
+    radial = np.linalg.norm(p - base - along * a)
+    assume(abs(d @ n) > 1e-6)
+    if part == cylinder.SIDE:
+        assume(min(along, np.linalg.norm(top - base) - along) > 1e-6 * s)
+    else:
+        assume(radial < obj["radius"] * (1 - 1e-6))
     eps = offset_size(P, tuple(p), tuple(o * s), t)
     out = tuple(d - 2 * (d @ n) * n)                             # the mirror direction: outwards
     start = spawn(tuple(p), tuple(n), out, eps)

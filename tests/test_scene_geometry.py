@@ -118,7 +118,8 @@ def test_triangle_and_mesh_normals():
     flat = object_mesh(SceneObject(tetra), 1.0, (0, 0, 0))
     assert flat[0].shape == (12, 3)
     assert_outward_winding(*flat)
-    positions, normals, _ = object_mesh(SceneObject(tetra), 1.0, (0, 0, 0), smooth=True)
+    smooth = Mesh(tetra.vertices, tetra.faces, smooth=True)
+    positions, normals, _ = object_mesh(SceneObject(smooth), 1.0, (0, 0, 0))
     assert positions.shape == (4, 3)
     np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-6)
     assert np.all(np.einsum("ij,ij->i", normals, positions - positions.mean(axis=0)) > 0)  # outward

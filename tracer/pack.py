@@ -27,6 +27,7 @@ class Packed(NamedTuple):
     obj_nrm: np.ndarray  # (objects, 3, 3) normals object → world: (M⁻¹)ᵀ
     tris: np.ndarray     # (triangles, 3, 3) object-space vertices
     tri_face: np.ndarray # (triangles,) which face of its object each triangle is
+    tri_normals: np.ndarray  # (triangles, 3, 3) vertex normals of smooth meshes (zeros elsewhere), or (0, 3, 3)
     bvh_f: np.ndarray    # (nodes, 6) node bounds of the meshes' hierarchies (tracer.shapes.bvh)
     bvh_i: np.ndarray    # (nodes, 3) skip, first triangle, triangle count
     mat: np.ndarray      # (objects, MAT_FIELDS): each object's material, checker included
@@ -45,7 +46,7 @@ def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
     obj_fwd = np.zeros((n, 3, 4))
     obj_nrm = np.zeros((n, 3, 3))
     mat = np.zeros((n, L.MAT_FIELDS))
-    tables = {"triangles": [], "faces": [], "bvh_f": [], "bvh_i": []}
+    tables = {"triangles": [], "faces": [], "normals": [], "bvh_f": [], "bvh_i": []}
     tri_count = node_count = 0
     for obj, thing in enumerate(scene.objects):
         obj_i[obj, L.O_KIND] = shapes.code(thing.kind)
@@ -61,6 +62,7 @@ def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
             obj_i[obj, L.O_TRI_START], obj_i[obj, L.O_TRI_COUNT] = tri_count, len(extra["triangles"])
             tables["triangles"].append(extra["triangles"])
             tables["faces"].append(extra["faces"])
+            tables["normals"].append(extra.get("normals"))
             tri_count += len(extra["triangles"])
         if "bvh" in extra:
             bounds, ints = extra["bvh"]
@@ -73,6 +75,7 @@ def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
         obj_i=obj_i, obj_f=obj_f, obj_inv=obj_inv, obj_fwd=obj_fwd, obj_nrm=obj_nrm,
         tris=_joined(tables["triangles"], (0, 3, 3), np.float64),
         tri_face=_joined(tables["faces"], (0,), np.int64),
+        tri_normals=_normals(tables["triangles"], tables["normals"]),
         bvh_f=_joined(tables["bvh_f"], (0, 6), np.float64),
         bvh_i=_joined(tables["bvh_i"], (0, 3), np.int64),
         mat=mat, lights=lights,
@@ -83,6 +86,14 @@ def face_of(packed: Packed, obj: int, part: int) -> int | None:
     if packed.obj_i[obj, L.O_TRI_COUNT] == 0:
         return None
     return int(packed.tri_face[packed.obj_i[obj, L.O_TRI_START] + part])
+
+
+def _normals(triangles: list, normals: list) -> np.ndarray:
+    """The vertex-normal table, row for row beside the triangle table, only if a smooth
+    mesh needs it (a scene without one packs no such table)."""
+    if all(n is None for n in normals):
+        return np.zeros((0, 3, 3))
+    return _joined([np.zeros_like(t) if n is None else n for t, n in zip(triangles, normals)], (0, 3, 3), np.float64)
 
 
 def _joined(parts: list, empty_shape: tuple, dtype) -> np.ndarray:

@@ -45,7 +45,8 @@ Vec = tuple[float, float, float]
 
 @functools.cache
 def kernel_shapes() -> SimpleNamespace:
-    """first_hit, crossings, surface, cannot_rehit: the kernel's functions, as plain Python.
+    """first_hit, crossings, surface, shading_normal, cannot_rehit: the kernel's functions,
+    as plain Python.
 
     Each compiled function is swapped for its ``py_func``, rebuilt on a copy of its
     module's namespace where the compiled helpers it calls are swapped the same way:
@@ -55,7 +56,7 @@ def kernel_shapes() -> SimpleNamespace:
 
     plain = _as_python(vars(dispatch), {})
     return SimpleNamespace(**{name: plain[name] for name in
-                              ("first_hit", "crossings", "surface", "cannot_rehit")})
+                              ("first_hit", "crossings", "surface", "shading_normal", "cannot_rehit")})
 
 
 def _as_python(namespace: dict, done: dict) -> dict:
@@ -211,11 +212,12 @@ def shadow_transmittance(ctx: Context, o: Vec, L: Vec, t_light: float, leaving: 
     return S, blocker, t_block
 
 
-def local_illumination(ctx: Context, k: int, p: Vec, N: Vec, V: Vec, n_out: Vec, eps: float,
+def local_illumination(ctx: Context, k: int, p: Vec, N: Vec, Ng: Vec, V: Vec, n_out: Vec, eps: float,
                        Od: Vec) -> tuple[Vec, list[ShadowRay]]:
     """I_local = ka·Ia·Od + Σₗ Sₗ·Iₗ·[kd·Od·max(N·Lₗ, 0) + ks·Os·max(Rₗ·V, 0)^n]  (slide 25).
 
-    Rₗ = 2(N·Lₗ)N − Lₗ; no distance attenuation. A light behind the surface (N·Lₗ ≤ 0) or at
+    Rₗ = 2(N·Lₗ)N − Lₗ; no distance attenuation. A light behind the surface (N·Lₗ ≤ 0, or
+    Ng·Lₗ ≤ 0 for the geometric normal Ng, which a smooth mesh's N can differ from) or at
     p itself adds nothing and gets no shadow ray. Returns I_local and the shadow rays.
     """
     m = ctx.materials[k]
@@ -229,7 +231,7 @@ def local_illumination(ctx: Context, k: int, p: Vec, N: Vec, V: Vec, n_out: Vec,
             continue
         L = scale(to_light, 1.0 / distance)
         n_dot_l = dot(N, L)
-        if n_dot_l <= 0.0:
+        if n_dot_l <= 0.0 or dot(Ng, L) <= 0.0:
             continue
         # The shadow ray runs from p (offset) to the light: t_light = |Lₗ − p|, slide 17.
         ctx.counts["shadow"] += 1
@@ -302,12 +304,13 @@ def trace(ctx: Context, ray: Ray, leaving: int = -1) -> list[float]:
     t, k, part = found
     p, n_out = (floats(v) for v in kernel_shapes().surface(ctx.P, k, part, o, D, t))
     entering = dot(D, n_out) < 0.0
-    N = n_out if entering else scale(n_out, -1.0)                   # the normal facing the ray
+    Ng = n_out if entering else scale(n_out, -1.0)                  # the normal facing the ray
+    N = floats(kernel_shapes().shading_normal(ctx.P, k, part, o, D, t, Ng))   # Ng, but on a smooth mesh
     V = scale(D, -1.0)                                              # towards the ray's origin
     eps = offset_size(ctx.P, p, o, t)                               # model §8
     m, obj = ctx.materials[k], ctx.scene.objects[k]
     Od = surface_color(m, p, n_out, eps)
-    I_local, ray.shadow = local_illumination(ctx, k, p, N, V, n_out, eps, Od)   # slides 25–26
+    I_local, ray.shadow = local_illumination(ctx, k, p, N, Ng, V, n_out, eps, Od)   # slides 25–26
     ray.local = list(I_local)
     ray.hit = Hit(t=float(t), point=list(p), normal=list(N), object=k, object_name=obj.label(k),
                   entering=entering, material=obj.material, surface_color=list(Od),
@@ -319,9 +322,14 @@ def trace(ctx: Context, ray: Ray, leaving: int = -1) -> list[float]:
     if m.kt > 0.0:
         eta = 1.0 / m.ior if entering else m.ior                    # η = η_i/η_t: into the solid, or out
         T, tir = refract(D, N, eta)
+        if not tir and dot(T, Ng) >= 0.0:                           # a smooth N bent T out of the solid
+            T, tir = refract(D, Ng, eta)
     children = []
     if k_of("reflected", tir, m.kr, m.kt) > 0.0:
-        children.append(("reflected", reflect(D, N), tir))
+        R = reflect(D, N)
+        if dot(R, Ng) <= 0.0:                                       # ... or R into the surface
+            R = reflect(D, Ng)
+        children.append(("reflected", R, tir))
     if T is not None and not tir:
         children.append(("transmitted", T, False))
     # When to stop (slide 24): a child is traced only within max_depth and min_contribution.

@@ -50,19 +50,19 @@ def transform_mesh(mesh: MeshArrays, matrix) -> MeshArrays:
     return _pack(p, n, indices)
 
 
-def object_mesh(obj: SceneObject, extent: float, center, smooth: bool = False) -> MeshArrays:
+def object_mesh(obj: SceneObject, extent: float, center) -> MeshArrays:
     """World-space (positions (N,3) f4, normals (N,3) f4 unit, indices (M,3) u4) of ``obj``.
 
     Each shape module tessellates itself in object space (its ``preview``); ``extent``
     and ``center`` only matter for infinite shapes (a plane is drawn as a square of side
-    2·extent around the foot of ``center``), ``smooth`` only for meshes.
+    2·extent around the foot of ``center``); a smooth mesh gets its vertex normals.
     """
     shape = obj.shape
     matrix = obj.transform.array if obj.transform is not None else None
     if matrix is not None:                             # the centre, as the shape sees it
         center = np.linalg.solve(matrix, np.append(np.asarray(center, np.float64), 1.0))[:3]
     module = shapes.of(shape)
-    mesh = module.preview(shape, center, extent, smooth) if smooth else module.preview(shape, center, extent)
+    mesh = module.preview(shape, center, extent)
     mesh = _pack(*mesh)
     return transform_mesh(mesh, matrix) if matrix is not None else mesh
 

@@ -25,6 +25,8 @@ _MODULES = {name: module(name) for name in SHAPES}
 _TABLE_ARGUMENTS = {
     "triangles": ("packed.tris[packed.obj_i[obj, O_TRI_START]:packed.obj_i[obj, O_TRI_START]"
                   " + packed.obj_i[obj, O_TRI_COUNT]]",),
+    "normals": ("packed.tri_normals[packed.obj_i[obj, O_TRI_START]:packed.obj_i[obj, O_TRI_START]"
+                " + packed.obj_i[obj, O_TRI_COUNT]]",),
     "bvh": ("packed.bvh_f[packed.obj_i[obj, O_BVH_START]:packed.obj_i[obj, O_BVH_START]"
             " + packed.obj_i[obj, O_BVH_COUNT]]",
             "packed.bvh_i[packed.obj_i[obj, O_BVH_START]:packed.obj_i[obj, O_BVH_START]"
@@ -53,6 +55,11 @@ def _generate() -> str:
         + branches("occludes({args}, o, d, t_max)", "False", optional="occludes")
         + "\n\ndef _surface(packed, obj, kind, part, o, d, t):\n"
         + branches("surface({args}, part, o, d, t)", "(INF, INF, INF), (0.0, 0.0, 0.0)")
+        + "\n\ndef _shading_normal(packed, obj, kind, part, o, d, t):\n"
+        + "".join(f"    {'if' if code == 0 else 'elif'} kind == {code}:\n        return "
+                  + (f"{name}.shading_normal({', '.join(['packed.obj_f[obj]'] + [a for table in _MODULES[name].TABLES for a in _TABLE_ARGUMENTS[table]])}, part, o, d, t)\n"
+                     if hasattr(_MODULES[name], "shading_normal") else "(0.0, 0.0, 0.0), False\n")
+                  for code, name in enumerate(SHAPES)) + "    return (0.0, 0.0, 0.0), False\n"
         + "\n\ndef _leaves_for_good(kind, outward):\n"
         + "".join(f"    {'if' if code == 0 else 'elif'} kind == {code}:\n        return {name}.leaves_for_good(outward)\n"
                   for code, name in enumerate(SHAPES)) + "    return False\n"
@@ -63,8 +70,9 @@ SOURCE = _generate()
 _namespace = {"INF": float("inf"), "O_TRI_START": O_TRI_START, "O_TRI_COUNT": O_TRI_COUNT,
               "O_BVH_START": O_BVH_START, "O_BVH_COUNT": O_BVH_COUNT, **_MODULES}
 exec(compile(SOURCE, __file__, "exec"), _namespace)  # noqa: S102 -- our own generated source, shown in SOURCE
-_hit, _crossings, _occludes, _surface, _leaves_for_good = (
-    inline(_namespace[name]) for name in ("_hit", "_crossings", "_occludes", "_surface", "_leaves_for_good"))
+_hit, _crossings, _occludes, _surface, _shading_normal, _leaves_for_good = (
+    inline(_namespace[name]) for name in ("_hit", "_crossings", "_occludes", "_surface", "_shading_normal",
+                                          "_leaves_for_good"))
 
 
 @inline
@@ -114,6 +122,22 @@ def surface(packed, obj, part, o, d, t):
     if packed.obj_i[obj, O_TRANSFORMED] == 0:
         return p, n
     return affine(packed.obj_fwd[obj], p), unit(linear(packed.obj_nrm[obj], n))
+
+
+@inline
+def shading_normal(packed, obj, part, o, d, t, N):
+    """The unit normal that shades the hit, on the side of N (the geometric normal facing
+    the ray): N itself, unless the shape interpolates one (a smooth mesh)."""
+    if packed.tri_normals.shape[0] == 0:        # no smooth mesh in the scene
+        return N
+    oo, dd = to_object(packed, obj, o, d)
+    n, interpolated = _shading_normal(packed, obj, packed.obj_i[obj, O_KIND], part, oo, dd, t)
+    if not interpolated:
+        return N
+    if packed.obj_i[obj, O_TRANSFORMED] != 0:
+        n = linear(packed.obj_nrm[obj], n)
+    n = unit(n)
+    return n if dot(n, N) >= 0.0 else (-n[0], -n[1], -n[2])
 
 
 @inline

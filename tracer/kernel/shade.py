@@ -119,11 +119,12 @@ def shadow_transmittance(packed, o, d, t_light, early_exit, skip):
 
 
 @inline
-def local_light(packed, obj, p, N, V, n_out, eps, node, shadows, rc, record, counts):
+def local_light(packed, obj, p, N, Ng, V, n_out, eps, node, shadows, rc, record, counts):
     """I_local = ka·Ia·Od + Σₗ Sₗ·Iₗ·[kd·Od·max(N·Lₗ, 0) + ks·Os·max(Rₗ·V, 0)^n]  (slide 25).
 
     Rₗ = 2(N·Lₗ)N − Lₗ; no distance attenuation. A light with N·Lₗ ≤ 0 (or at p
-    itself) adds nothing and casts no shadow ray. Returns (I_local, Od).
+    itself) adds nothing and casts no shadow ray; so does one behind the geometric
+    surface (Ng·Lₗ ≤ 0), where a smooth mesh's N could still face it. Returns (I_local, Od).
     """
     m = packed.mat[obj]
     od = surface_color(packed, obj, p, n_out, eps)
@@ -138,7 +139,7 @@ def local_light(packed, obj, p, N, V, n_out, eps, node, shadows, rc, record, cou
             continue
         L = mul(to_light, 1.0 / distance)
         n_dot_l = dot(N, L)
-        if n_dot_l <= 0.0:
+        if n_dot_l <= 0.0 or dot(Ng, L) <= 0.0:
             continue
         origin = spawn(p, n_out, L, eps)
         t_light = distance   # from the offset origin it is longer by at most eps: no surface fits there

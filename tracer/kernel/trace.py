@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from tracer.kernel.shade import local_light, offset_size, reflect, refract, spawn
-from tracer.kernel.dispatch import cannot_rehit, first_hit, surface
+from tracer.kernel.dispatch import cannot_rehit, first_hit, shading_normal, surface
 from tracer.kernel.vec import inline, OPTIONS, dot, jit, madd, mul, put3, row3, unit
 from tracer.layout import (
     FP_AMBIENT, FP_BACKGROUND, FP_DU, FP_DV, FP_EYE_VCS, FP_EYE_WORLD, FP_MIN_CONTRIBUTION, FP_N, FP_U,
@@ -104,9 +104,10 @@ def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
             continue
         p, n_out = surface(packed, obj, part, o, d, t)
         entering = dot(d, n_out) < 0.0
-        N = n_out if entering else mul(n_out, -1.0)
+        Ng = n_out if entering else mul(n_out, -1.0)     # the geometric normal, facing the ray
+        N = shading_normal(packed, obj, part, o, d, t, Ng)   # Ng itself but on a smooth mesh
         eps = offset_size(packed, p, o, t)
-        local, od = local_light(packed, obj, p, N, mul(d, -1.0), n_out, eps, node, shadows, rc,
+        local, od = local_light(packed, obj, p, N, Ng, mul(d, -1.0), n_out, eps, node, shadows, rc,
                                 record and node >= 0, counts)
         r, g, b = r + w * local[0], g + w * local[1], b + w * local[2]
 
@@ -118,6 +119,8 @@ def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
             ior = packed.mat[obj, M_IOR]
             eta = 1.0 / ior if entering else ior
             T, tir = refract(d, N, eta)
+            if not tir and dot(T, Ng) >= 0.0:          # a smooth normal bent T out of the solid
+                T, tir = refract(d, Ng, eta)
             if not tir:
                 why = _child_stop(packed, depth + 1, w * kt)
                 if why == 0:
@@ -127,6 +130,8 @@ def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
         k_reflect = kr + kt if tir else kr
         if k_reflect > 0.0:
             R = reflect(d, N)
+            if dot(R, Ng) <= 0.0:                      # a smooth normal bent R into the surface
+                R = reflect(d, Ng)
             why = _child_stop(packed, depth + 1, w * k_reflect)
             if why == 0:
                 top = _push(stack, top, spawn(p, n_out, R, eps), R, w * k_reflect, depth + 1,

@@ -14,15 +14,17 @@ from typing import ClassVar
 import numpy as np
 
 from tracer.kernel.scratch import STACK, get, put, stack_slots
-from tracer.kernel.vec import INF, inline, jit
+from tracer.kernel.vec import INF, inline, jit, madd, mul
 from tracer.shapes import bvh
-from tracer.shapes.triangle import doubled_areas, point_and_normal, shear, sheared, triangles_preview, vertex_list
+from tracer.shapes.triangle import (corners, doubled_areas, point_and_normal, shear, sheared, triangles_preview,
+                                    vertex_list, watertight)
 from tracer.table import SceneError, show
 
-KEYS = ("file", "vertices", "faces")
+KEYS = ("file", "vertices", "faces", "smooth")
 #: The packed tables the kernel hands this shape besides its row: its rows of the
-#: triangle table, and its hierarchy's nodes (bounds, and skip / first / count).
-TABLES = ("triangles", "bvh")
+#: triangle table, its hierarchy's nodes (bounds, and skip / first / count), and its
+#: rows of the vertex-normal table (read only when it is smooth).
+TABLES = ("triangles", "bvh", "normals")
 
 
 @dataclass(frozen=True, eq=False)
@@ -33,6 +35,7 @@ class Mesh:
     vertices: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     faces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), dtype=np.int64))
     file: str | None = None
+    smooth: bool = False     # shade with normals interpolated from the vertices
 
 
 def parse(t, warnings: list) -> Mesh:
@@ -61,7 +64,10 @@ def parse(t, warnings: list) -> Mesh:
         faces = faces[~degenerate]
     if not faces.size:
         t.fail("has no triangle of non-zero area")
-    return Mesh(vertices=vertices, faces=faces, file=name)
+    smooth = t.data.get("smooth", False)
+    if not isinstance(smooth, bool):
+        t.fail(f"must be true or false, got {show(smooth)}", "smooth")
+    return Mesh(vertices=vertices, faces=faces, file=name, smooth=smooth)
 
 
 def _read_file(t):
@@ -99,17 +105,34 @@ def read_surface(path: Path, fail) -> tuple[np.ndarray, np.ndarray]:
 
 
 def pack(shape: Mesh):
-    """Kernel row: bounds min (0..2), max (3..5); the triangles in leaf order in the
-    triangle table, with the face each one is, and the hierarchy's nodes."""
+    """Kernel row: bounds min (0..2), max (3..5), smooth (6); the triangles in leaf order
+    in the triangle table, with the face each one is; the hierarchy's nodes; and, when
+    smooth, each triangle's three vertex normals."""
     triangles = np.asarray(shape.vertices, np.float64)[np.asarray(shape.faces)].reshape(-1, 3, 3)
     bounds, ints, order = bvh.build(triangles)
-    return ((*triangles.reshape(-1, 3).min(0), *triangles.reshape(-1, 3).max(0)),
-            {"triangles": triangles[order], "faces": order, "bvh": (bounds, ints)})
+    row = (*triangles.reshape(-1, 3).min(0), *triangles.reshape(-1, 3).max(0), float(shape.smooth))
+    tables = {"triangles": triangles[order], "faces": order, "bvh": (bounds, ints)}
+    if shape.smooth:
+        tables["normals"] = vertex_normals(shape)[np.asarray(shape.faces)][order]
+    return row, tables
+
+
+def vertex_normals(shape: Mesh) -> np.ndarray:
+    """Each vertex's normal: the sum of its faces' (b − a) × (c − a), area-weighted, unit."""
+    vertices, faces = np.asarray(shape.vertices, np.float64), np.asarray(shape.faces)
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    face_normals = np.cross(b - a, c - a)
+    normals = np.zeros_like(vertices)
+    for k in range(3):
+        np.add.at(normals, faces[:, k], face_normals)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return normals / np.where(length > 0.0, length, 1.0)
 
 
 def to_table(shape: Mesh) -> dict:
-    return {"vertices": np.asarray(shape.vertices, float).tolist(),
-            "faces": np.asarray(shape.faces, int).tolist()}
+    table = {"vertices": np.asarray(shape.vertices, float).tolist(),
+             "faces": np.asarray(shape.faces, int).tolist()}
+    return {**table, "smooth": True} if shape.smooth else table
 
 
 #: Slack on a box's far side: the slab test's rounding must never cut off a triangle
@@ -147,7 +170,7 @@ def box_entry(nodes_f, node, o, inv, near, far, t_max):
 
 
 @jit
-def hit(f, tris, nodes_f, nodes_i, o, d, t_max):
+def hit(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
     """The nearest triangle with 0 < t < t_max, as (t, its index); (inf, −1) if none.
 
     Near child first, the far one kept on a stack: once a hit is found, every box
@@ -191,7 +214,7 @@ def hit(f, tris, nodes_f, nodes_i, o, d, t_max):
 
 
 @jit
-def crossings(f, tris, nodes_f, nodes_i, o, d, t_max):
+def crossings(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
     """How many triangles the segment 0 < t < t_max crosses, and the first t."""
     inv, near, far = ray_boxes(d)
     kx, ky, kz, sx, sy, sz = shear(d)
@@ -213,7 +236,7 @@ def crossings(f, tris, nodes_f, nodes_i, o, d, t_max):
 
 
 @jit
-def occludes(f, tris, nodes_f, nodes_i, o, d, t_max):
+def occludes(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
     """Does any triangle lie on the segment 0 < t < t_max? Stops at the first one found
     (a shadow ray past an opaque mesh needs no more)."""
     inv, near, far = ray_boxes(d)
@@ -233,8 +256,26 @@ def occludes(f, tris, nodes_f, nodes_i, o, d, t_max):
 
 
 @jit
-def surface(f, tris, nodes_f, nodes_i, part, o, d, t):
+def surface(f, tris, nodes_f, nodes_i, normals, part, o, d, t):
+    """The point from the hit triangle's barycentric weights, and its flat normal: the
+    geometric one, which offsets and spawns every secondary ray."""
     return point_and_normal(tris, part, o, d, t)
+
+
+@jit
+def shading_normal(f, tris, nodes_f, nodes_i, normals, part, o, d, t):
+    """For a smooth mesh, the normal that shades the hit: the vertex normals of triangle
+    ``part`` weighted by the hit's barycentric coordinates (Phong's interpolation), in
+    object space, not unit; and whether there is one (a flat mesh shades with its flat
+    normal)."""
+    if f[6] == 0.0:
+        return (0.0, 0.0, 0.0), False
+    a, b, c = corners(tris, part)
+    _, wu, wv, ww, det = watertight(a, b, c, o, d)
+    if det == 0.0:
+        return (0.0, 0.0, 0.0), False
+    na, nb, nc = corners(normals, part)
+    return madd(madd(mul(na, wu), nb, wv), nc, ww), True
 
 
 @jit
@@ -243,8 +284,9 @@ def leaves_for_good(outward):
     return False
 
 
-def preview(shape: Mesh, center, extent: float, smooth: bool = False):
-    return triangles_preview(shape.vertices, shape.faces, smooth)
+def preview(shape: Mesh, center, extent: float):
+    """The mesh's own triangles, with flat normals or, if smooth, the vertex normals."""
+    return triangles_preview(shape.vertices, shape.faces, shape.smooth)
 
 
 def bounds(shape: Mesh) -> np.ndarray:
