@@ -15,11 +15,14 @@ import pyvista
 HERE = Path(__file__).resolve().parent
 
 
-def torus_knot(p: int = 2, q: int = 3, samples: int = 1500, radius: float = 0.35, sides: int = 17):
+def torus_knot(p: int = 2, q: int = 3, samples: int = 1500, radius: float = 0.35, sides: int = 32):
     t = np.linspace(0.0, 2.0 * np.pi, samples)
     r = 2.0 + np.cos(q * t)
-    points = np.c_[np.cos(p * t) * r, np.sin(p * t) * r, np.sin(q * t)]
-    return pyvista.lines_from_points(points).tube(radius=radius, n_sides=sides, capping=True).triangulate().clean()
+    points = np.c_[np.cos(p * t) * r, np.sin(p * t) * r, np.sin(q * t)][:-1]   # t = 2π is t = 0 again
+    knot = pyvista.PolyData(points)
+    knot.lines = np.concatenate([[len(points) + 1], np.arange(len(points)), [0]])   # one closed polyline
+    # one tube around the whole curve (a tube per segment would put a cap inside at every joint)
+    return knot.tube(radius=radius, n_sides=sides, capping=False).triangulate().clean()
 
 
 if __name__ == "__main__":
