@@ -11,10 +11,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+
+from tracer.limits import unit
 
 Vec3 = tuple[float, float, float]
 
@@ -51,15 +54,19 @@ class Camera:
 
     @cached_property
     def n(self) -> np.ndarray:
-        vpn = np.asarray(self.vpn, dtype=np.float64)
-        length = np.linalg.norm(vpn)
-        if not length > 0.0:
+        """n = vpn/|vpn|, scaled by a power of two first (exact), so any finite vpn gives it."""
+        n = unit(self.vpn)
+        if not n.any():
             raise CameraError(f"vpn {list(self.vpn)} has zero length: it gives no view direction n")
-        return vpn / length
+        return n
 
     @cached_property
     def v(self) -> np.ndarray:
+        # up scaled by a power of two (exact, so the same bits as up itself for any usual
+        # up): up·n cannot overflow for up = [1e308, 1e308, 1e308].
         up = np.asarray(self.up, dtype=np.float64)
+        big = float(np.abs(up).max()) if np.isfinite(up).all() else 0.0
+        up = np.ldexp(up, -math.frexp(big)[1]) if big > 0.0 else up
         up_prime = up - np.dot(up, self.n) * self.n
         length = np.linalg.norm(up_prime)
         if not length > PARALLEL_TOLERANCE * np.linalg.norm(up):

@@ -12,13 +12,12 @@ Legal but surprising scenes load with ``Scene.warnings`` filled in.
 
 from __future__ import annotations
 
-import math
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from tracer import shapes
+from tracer import limits, shapes
 from tracer.camera import Camera, CameraError, angles_to_vpn
 from tracer.scene import (
     DEFAULT_MATERIAL,
@@ -42,23 +41,35 @@ ASSETS = Path(__file__).resolve().parent.parent / "assets"
 DEFAULT_SCENE = ASSETS / "scenes" / "whitted.toml"
 
 TABLES = ("camera", "image", "render", "light", "material", "object")
-# Relative size below which a transform's linear part counts as singular.
-SINGULAR_TOLERANCE = 1e-12
 
 
 def load_scene(path: str | Path | None = None) -> Scene:
-    """Read a scene file; ``None`` reads the built-in Whitted 1980 scene."""
+    """Read a scene file; ``None`` reads the built-in Whitted 1980 scene.
+
+    The file must be a regular file (not a folder, FIFO or device) of at most
+    ``limits.MAX_SCENE_BYTES``; it is read with that bound.
+    """
     path = Path(path) if path is not None else DEFAULT_SCENE
+    problem = limits.file_problem(path, limits.MAX_SCENE_BYTES)
+    if problem == "no such file":
+        raise SceneError(f"{path}: no such scene file")
+    if problem:
+        raise SceneError(f"{path}: {problem}: a scene is a TOML file" if "regular" in problem or "folder" in problem
+                         else f"{path}: the scene file {problem}")
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SceneError(f"{path}: no such scene file") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise SceneError(f"{path}: cannot read the scene file: {error}") from None
+        text = limits.read_bounded(path, limits.MAX_SCENE_BYTES).decode("utf-8")
+    except (OSError, UnicodeDecodeError, ValueError) as error:
+        reason = error.strerror if isinstance(error, OSError) else error
+        raise SceneError(f"{path}: cannot read the scene file: {reason}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise SceneError(f"{path}: TOML syntax error: {error}") from None
+    except ValueError as error:                    # an integer of more than 4300 digits
+        raise SceneError(f"{path}: cannot read the scene file: {error}") from None
+    except RecursionError:
+        raise SceneError(f"{path}: nests arrays or tables more than {limits.MAX_NESTING} deep "
+                         f"(a scene needs 6; {limits.DOCS})") from None
     return parse_scene(data, path)
 
 
@@ -66,6 +77,12 @@ def parse_scene(data: dict, source: str | Path = "<scene>") -> Scene:
     """Check a parsed TOML document (a dict) and build the :class:`Scene`."""
     file = str(source)
     base = Path(source).parent if isinstance(source, Path) else Path(".")
+    if not isinstance(data, dict):
+        raise SceneError(f"{file}: a scene must be a table of tables, got {_show(data)}")
+    problem = limits.structure_problem(data)
+    if problem:
+        where, why = problem
+        raise SceneError(f"{file}: {_where(where)}{why}")
     for key in data:
         if key not in TABLES:
             raise SceneError(
@@ -86,8 +103,27 @@ def parse_scene(data: dict, source: str | Path = "<scene>") -> Scene:
         objects.append(_object(file, base, k, t, materials, warnings))
     scene = Scene(camera=camera, image=image, render=render, lights=lights, materials=materials,
                   objects=tuple(objects), source=Path(source) if isinstance(source, Path) else None)
+    growth = limits.growth_problem(scene)
+    if growth:
+        raise SceneError(f"{file}: {growth}")
     warnings += surprises(scene)
     return Scene(**{**scene.__dict__, "warnings": tuple(f"{file}: {w}" for w in warnings)})
+
+
+def _where(path: tuple) -> str:
+    """``("object", 3, "faces", 0, 1)`` → ``"object 3: faces[0][1]: "``, as refusals name places."""
+    if not path:
+        return ""
+    head, rest = path[0], list(path[1:])
+    if head in ("object", "light") and rest and isinstance(rest[0], int):
+        table = f"{head} {rest.pop(0)}"
+    elif head == "material" and rest:
+        table = f"material '{rest.pop(0)}'"
+    else:
+        table = f"[{head}]"
+    keys = "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in rest[:6]).lstrip(".")
+    keys += "..." if len(rest) > 6 else ""
+    return f"{table}: {keys}: " if keys else f"{table}: "
 
 
 def _array_of_tables(file: str, data: dict, key: str) -> list:
@@ -113,6 +149,8 @@ def _camera(t: _Table) -> Camera:
     eye = t.vector("eye", Camera.eye)
     if not eye[2] < 0:
         t.fail(f"must have en < 0 (its third component): the eye sits behind the view plane, got {list(eye)}", "eye")
+    if -eye[2] < limits.MIN_POSITIVE:
+        t.fail(f"must have en <= -{limits.e(limits.MIN_POSITIVE)} ({limits.DOCS}), got {list(eye)}", "eye")
     try:
         return Camera(vrp=t.vector("vrp", Camera.vrp), vpn=vpn, up=up, window=window, eye=eye)
     except CameraError as error:
@@ -120,17 +158,24 @@ def _camera(t: _Table) -> Camera:
 
 
 def _image(t: _Table) -> Image:
-    return Image(width=t.integer("width", Image.width, minimum=2), height=t.integer("height", Image.height, minimum=2))
+    side = limits.MAX_SIDE
+    image = Image(width=t.integer("width", Image.width, minimum=2, maximum=side),
+                  height=t.integer("height", Image.height, minimum=2, maximum=side))
+    if image.width * image.height > limits.MAX_PIXELS:
+        t.fail(f"width × height = {image.width} × {image.height} = {image.width * image.height:,} pixels, "
+               f"above the limit of {limits.MAX_PIXELS:,} (4096 × 4096; {limits.DOCS})")
+    return image
 
 
 def _render(t: _Table) -> RenderSettings:
     d = RenderSettings
     render = RenderSettings(
-        max_depth=t.integer("max_depth", d.max_depth, minimum=0),
+        max_depth=t.integer("max_depth", d.max_depth, minimum=0, maximum=limits.MAX_DEPTH),
         min_contribution=t.number("min_contribution", d.min_contribution, minimum=0),
-        samples_per_pixel=t.integer("samples_per_pixel", d.samples_per_pixel, minimum=1),
+        samples_per_pixel=t.integer("samples_per_pixel", d.samples_per_pixel, minimum=1,
+                                    maximum=limits.MAX_SAMPLES),
         sampler=t.string("sampler", d.sampler, SAMPLERS),
-        seed=t.integer("seed", d.seed, minimum=0),
+        seed=t.integer("seed", d.seed, minimum=0, maximum=limits.INT64_MAX),
         background=t.color("background", d.background),
         ambient=t.color("ambient", d.ambient),
         gamma=t.number("gamma", None, above=0) if t.has("gamma") else None,
@@ -155,14 +200,15 @@ def _materials(file: str, tables) -> dict[str, Material]:
         checker = None
         if t.has("checker"):
             c = _Table(file, f"material '{name}': checker", t.data["checker"], ("color2", "size"))
-            checker = Checker(color2=c.color("color2", Checker.color2), size=c.number("size", Checker.size, above=0))
+            checker = Checker(color2=c.color("color2", Checker.color2),
+                              size=c.number("size", Checker.size, above=0, at_least=limits.MIN_POSITIVE))
         d = Material
         materials[name] = Material(
             color=t.color("color", d.color), specular_color=t.color("specular_color", d.specular_color),
             ka=t.number("ka", d.ka, minimum=0), kd=t.number("kd", d.kd, minimum=0),
             ks=t.number("ks", d.ks, minimum=0), shininess=t.number("shininess", d.shininess, minimum=0),
             kr=t.number("kr", d.kr, minimum=0), kt=t.number("kt", d.kt, minimum=0),
-            ior=t.number("ior", d.ior, above=0), checker=checker,
+            ior=t.number("ior", d.ior, above=0, at_least=limits.MIN_POSITIVE), checker=checker,
         )
     return materials
 
@@ -218,15 +264,28 @@ def _transform(obj: _Table) -> Transform:
             translate = np.eye(4)
             translate[:3, 3] = t.vector("translate", None)
             matrix = translate @ matrix
-    linear = matrix[:3, :3]
-    if abs(np.linalg.det(linear)) <= SINGULAR_TOLERANCE * np.linalg.norm(linear) ** 3:
-        t.fail(f"is singular (its 3x3 part has determinant {np.linalg.det(linear):.3g}): it flattens the object and has no inverse")
+    _check_invertible(t, matrix[:3, :3])
     return Transform(matrix=tuple(tuple(float(x) for x in row) for row in matrix))
+
+
+def _check_invertible(t: _Table, linear: np.ndarray) -> None:
+    """Its singular values σ: σmax/σmin (the condition number) at most MAX_CONDITION, so the
+    inverse that carries rays into object space keeps digits, and σmin at least MIN_POSITIVE.
+    A determinant alone cannot tell: scale [1e-5, 1e5, 1] has det 1 and condition 1e10."""
+    largest, smallest = (float(x) for x in np.linalg.svd(linear, compute_uv=False)[[0, -1]])
+    if not smallest * limits.MAX_CONDITION >= largest:
+        condition = largest / smallest if smallest > 0 else float("inf")
+        t.fail(f"is singular or nearly so: its 3x3 part has condition number {condition:.3g} (largest over "
+               f"smallest stretch), above the limit {limits.e(limits.MAX_CONDITION)}: it flattens the object "
+               "and has no usable inverse")
+    if smallest < limits.MIN_POSITIVE:
+        t.fail(f"shrinks the object by {smallest:.3g} in some direction, below the limit "
+               f"{limits.e(limits.MIN_POSITIVE)} ({limits.DOCS})")
 
 
 def _rotation(axis, degrees: float) -> np.ndarray:
     """Rodrigues: R = I cosθ + sinθ [k]× + (1 − cosθ) k kᵀ."""
-    k = np.asarray(axis) / np.linalg.norm(axis)
+    k = limits.unit(axis)
     theta = np.radians(degrees)
     cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
     rotation = np.eye(4)

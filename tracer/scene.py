@@ -16,8 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from tracer import limits
 from tracer.camera import Camera
-from tracer.table import SceneError
+from tracer.table import SceneError, show
 
 Vec3 = tuple[float, float, float]
 
@@ -137,18 +138,23 @@ class Scene:
             return DEFAULT_MATERIAL
         return self.materials[obj.material]
 
-    def with_settings(self, **changes) -> Scene:
+    def with_settings(self, where: str = "settings", names: dict | None = None, **changes) -> Scene:
         """A copy with image or render settings changed, checked like a scene file.
 
         Keys: ``width``, ``height`` (image) and any :class:`RenderSettings` field.
+        A refusal starts with ``where`` and calls each key by its ``names`` entry, if any.
         """
         image_keys = {"width", "height"}
         image = dataclasses.replace(self.image, **{k: v for k, v in changes.items() if k in image_keys})
         render = dataclasses.replace(
             self.render, **{k: v for k, v in changes.items() if k not in image_keys}
         )
-        check_settings(image, render, where="settings")
-        return dataclasses.replace(self, image=image, render=render)
+        check_settings(image, render, where=where, names=names)
+        scene = dataclasses.replace(self, image=image, render=render)
+        growth = limits.growth_problem(scene)
+        if growth:
+            raise SceneError(f"{where}: {growth}")
+        return scene
 
 
 def check_samples(s: int, fail) -> None:
@@ -158,20 +164,31 @@ def check_samples(s: int, fail) -> None:
         fail(f"must be 1 or a square k*k (1, 4, 9, 16, ...), got {s}")
 
 
-def check_settings(image: Image, render: RenderSettings, where: str = "settings") -> None:
-    """Check settings changed outside a file (command-line overrides, the viewer)."""
-    def fail(message):
-        raise SceneError(f"{where}: {message}")
-    for key in ("width", "height"):
-        value = getattr(image, key)
-        if not isinstance(value, int) or value < 2:
-            fail(f"{key} must be an integer >= 2, got {value}")
-    if not isinstance(render.max_depth, int) or render.max_depth < 0:
-        fail(f"max_depth must be an integer >= 0, got {render.max_depth}")
-    if not (math.isfinite(render.min_contribution) and render.min_contribution >= 0):
-        fail(f"min_contribution must be >= 0, got {render.min_contribution}")
-    if not isinstance(render.samples_per_pixel, int) or render.samples_per_pixel < 1:
-        fail(f"samples_per_pixel must be an integer >= 1, got {render.samples_per_pixel}")
-    check_samples(render.samples_per_pixel, lambda m: fail(f"samples_per_pixel {m}"))
+#: The integer settings: (least, most); the limits' reasons are in tracer.limits.
+INTEGER_SETTINGS = {
+    "width": (2, limits.MAX_SIDE), "height": (2, limits.MAX_SIDE),
+    "max_depth": (0, limits.MAX_DEPTH), "samples_per_pixel": (1, limits.MAX_SAMPLES),
+    "seed": (0, limits.INT64_MAX),
+}
+
+
+def check_settings(image: Image, render: RenderSettings, where: str = "settings",
+                   names: dict | None = None) -> None:
+    """Check settings changed outside a file (command-line overrides, the viewer), with the
+    limits of a scene file; ``names`` calls a key otherwise (``{"max_depth": "--depth"}``)."""
+    def fail(key, message):
+        raise SceneError(f"{where}: {(names or {}).get(key, key)} {message}")
+    for key, (least, most) in INTEGER_SETTINGS.items():
+        value = getattr(image if key in ("width", "height") else render, key)
+        if isinstance(value, bool) or not isinstance(value, int) or not least <= value <= most:
+            fail(key, f"must be an integer from {least} to {most} ({limits.DOCS}), got {show(value)}")
+    if image.width * image.height > limits.MAX_PIXELS:
+        raise SceneError(f"{where}: width × height = {image.width} × {image.height} = "
+                         f"{image.width * image.height:,} pixels, above the limit of {limits.MAX_PIXELS:,} "
+                         f"(4096 × 4096; {limits.DOCS})")
+    c = render.min_contribution
+    if isinstance(c, bool) or not isinstance(c, (int, float)) or not (math.isfinite(c) and 0 <= c <= limits.MAX_MAGNITUDE):
+        fail("min_contribution", f"must be a number from 0 to {limits.e(limits.MAX_MAGNITUDE)}, got {show(c)}")
+    check_samples(render.samples_per_pixel, lambda m: fail("samples_per_pixel", m))
     if render.sampler not in SAMPLERS:
-        fail(f"sampler must be one of {', '.join(SAMPLERS)}, got '{render.sampler}'")
+        fail("sampler", f"must be one of {', '.join(SAMPLERS)}, got {show(render.sampler)}")

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
+from tracer.limits import DOCS, MAX_MAGNITUDE, e, unit
 
 
 class SceneError(ValueError):
@@ -34,7 +34,7 @@ class Table:
     def has(self, key: str) -> bool:
         return key in self.data
 
-    def number(self, key: str, default: float, *, minimum=None, above=None) -> float:
+    def number(self, key: str, default: float, *, minimum=None, above=None, at_least=None) -> float:
         if key not in self.data:
             return default
         raw = self.data[key]
@@ -43,9 +43,11 @@ class Table:
             self.fail(f"must be >= {minimum}, got {show(raw)}", key)
         if above is not None and not x > above:
             self.fail(f"must be > {above}, got {show(raw)}", key)
+        if at_least is not None and x < at_least:
+            self.fail(f"must be at least {e(at_least)} ({DOCS}), got {show(raw)}", key)
         return x
 
-    def integer(self, key: str, default: int, *, minimum: int) -> int:
+    def integer(self, key: str, default: int, *, minimum: int, maximum: int) -> int:
         if key not in self.data:
             return default
         x = self.data[key]
@@ -53,16 +55,22 @@ class Table:
             self.fail(f"must be an integer, got {show(x)}", key)
         if x < minimum:
             self.fail(f"must be >= {minimum}, got {x}", key)
+        if x > maximum:
+            self.fail(f"must be at most {maximum} ({DOCS}), got {show(x)}", key)
         return x
 
-    def vector(self, key: str, default, length: int = 3, value=None) -> tuple[float, ...]:
+    def vector(self, key: str, default, length: int = 3, value=None, *, bounded: bool = True) -> tuple[float, ...]:
+        """A list of ``length`` numbers; ``bounded``: each within ±MAX_MAGNITUDE."""
         if value is None:
             if key not in self.data:
                 return default
             value = self.data[key]
         if not isinstance(value, list) or len(value) != length:
             self.fail(f"must be a list of {length} numbers, got {show(value)}", key)
-        return tuple(self._number(x, key) for x in value)
+        numbers = tuple(self._number(x, key, bounded=False) for x in value)
+        if bounded and max(abs(x) for x in numbers) > MAX_MAGNITUDE:
+            self.fail(f"must have every component within ±{e(MAX_MAGNITUDE)} ({DOCS}), got {show(value)}", key)
+        return numbers
 
     def color(self, key: str, default) -> tuple[float, float, float]:
         c = self.vector(key, default)
@@ -71,8 +79,9 @@ class Table:
         return c
 
     def direction(self, key: str, default) -> tuple[float, float, float]:
-        d = self.vector(key, default)
-        if not np.linalg.norm(d) > 0:
+        """A non-zero vector of any finite size (it is normalised, largest component first)."""
+        d = self.vector(key, default, bounded=False)
+        if not unit(d).any():
             self.fail(f"must not be the zero vector, got {list(d)}", key)
         return d
 
@@ -86,16 +95,24 @@ class Table:
             self.fail(f"must be one of {', '.join(choices)}, got '{s}'{did_you_mean(s, choices)}", key)
         return s
 
-    def _number(self, x, key: str) -> float:
+    def _number(self, x, key: str, bounded: bool = True) -> float:
+        """A finite number (an integer too); ``bounded``: within ±MAX_MAGNITUDE."""
         if isinstance(x, bool) or not isinstance(x, (int, float)):
             self.fail(f"must be a number, got {show(x)}", key)
+        if isinstance(x, int) and abs(x) > 1.7e308:        # float(x) would raise OverflowError
+            self.fail(f"must be a finite number, got {show(x)}", key)
         if not math.isfinite(x):
             self.fail(f"must be a finite number, got {x}", key)
+        if bounded and abs(x) > MAX_MAGNITUDE:
+            self.fail(f"must be within ±{e(MAX_MAGNITUDE)} ({DOCS}), got {show(x)}", key)
         return float(x)
 
 
 def show(x) -> str:
-    text = repr(x)
+    try:
+        text = repr(x)
+    except ValueError:                  # an integer of more than 4300 digits
+        text = f"an integer of about {int(x.bit_length() * 0.30103)} digits"
     return text if len(text) <= 60 else text[:57] + "..."
 
 

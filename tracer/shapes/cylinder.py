@@ -18,6 +18,8 @@ import numpy as np
 
 from tracer.kernel.roots import crossings_between, stable_quadratic
 from tracer.kernel.vec import INF, dot, jit, madd, mul, row3, sub, unit
+from tracer.limits import MIN_POSITIVE
+from tracer.limits import unit as unit_vector
 
 KEYS = ("base", "top", "radius")
 #: Whether the kernel hands this shape its rows of the triangle table.
@@ -38,7 +40,7 @@ def parse(t, warnings: list) -> Cylinder:
     base, top = t.vector("base", Cylinder.base), t.vector("top", Cylinder.top)
     if base == top:
         t.fail(f"must differ from top: a cylinder needs an axis, got base = top = {list(base)}", "base")
-    return Cylinder(base=base, top=top, radius=t.number("radius", Cylinder.radius, above=0))
+    return Cylinder(base=base, top=top, radius=t.number("radius", Cylinder.radius, above=0, at_least=MIN_POSITIVE))
 
 
 def pack(shape: Cylinder):
@@ -154,8 +156,8 @@ SLICES = 48
 def _frame(shape: Cylinder):
     """Unit axis a and two unit vectors s, t across it (s, t, a right-handed), and h."""
     axis = np.subtract(shape.top, shape.base).astype(np.float64)
-    height = float(np.linalg.norm(axis))
-    a = axis / height
+    height = float(np.linalg.norm(axis / np.abs(axis).max()) * np.abs(axis).max())   # as pack: no overflow
+    a = unit_vector(axis)
     helper = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     s = np.cross(a, helper)
     s /= np.linalg.norm(s)

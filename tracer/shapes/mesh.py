@@ -15,6 +15,7 @@ import numpy as np
 from tracer.kernel.vec import INF, jit, row3
 from tracer.shapes.box import slabs
 from tracer.shapes.triangle import count, doubled_areas, nearest, point_and_normal, triangles_preview, vertex_list
+from tracer.limits import DOCS, MAX_MAGNITUDE, MAX_MESH_BYTES, e, file_problem
 from tracer.table import show
 
 KEYS = ("file", "vertices", "faces")
@@ -48,10 +49,10 @@ def parse(t, warnings: list) -> Mesh:
             for f in faces
         ):
             t.fail(f"must be a list of [a, b, c] vertex indices, got {show(faces)}", "faces")
+        _check_indices(t, [x for f in faces for x in f], len(vertices))   # before int64 could overflow
         faces = np.array(faces, dtype=np.int64).reshape(-1, 3)
         name = None
-    if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
-        t.fail(f"index out of range: faces must index 0..{len(vertices) - 1}, got {int(faces.min())}..{int(faces.max())}", "faces")
+    _check_indices(t, faces.ravel().tolist(), len(vertices))
     degenerate = doubled_areas(vertices, faces) == 0 if faces.size else np.zeros(0, bool)
     if degenerate.any():
         warnings.append(f"{t.name}: dropped {int(degenerate.sum())} zero-area face(s), which no ray can hit")
@@ -61,11 +62,22 @@ def parse(t, warnings: list) -> Mesh:
     return Mesh(vertices=vertices, faces=faces, file=name)
 
 
+def _check_indices(t, indices: list, count: int) -> None:
+    if not count:
+        t.fail("has no vertices", "vertices")
+    if indices and (min(indices) < 0 or max(indices) >= count):
+        t.fail(f"index out of range: faces must index 0..{count - 1}, got {min(indices)}..{max(indices)}", "faces")
+
+
 def _read_file(t):
     value = t.string("file", None)
     path = Path(value) if Path(value).is_absolute() else t.base / value
-    if not path.is_file():
-        t.fail(f"'{value}' not found (looked for {path}; paths are relative to the scene file)", "file")
+    problem = file_problem(path, MAX_MESH_BYTES)
+    if problem == "no such file":
+        looked = str(path) if len(str(path)) <= 80 else str(path)[:77] + "..."
+        t.fail(f"{show(value)} not found (looked for {looked}; paths are relative to the scene file)", "file")
+    if problem:
+        t.fail(f"{show(value)} {problem}", "file")
     try:
         import pyvista  # noqa: PLC0415 -- heavy (VTK): only where a mesh file is read
     except ImportError:
@@ -75,7 +87,10 @@ def _read_file(t):
     except Exception as error:  # noqa: BLE001 -- any reader failure is an unreadable file
         t.fail(f"'{value}' is unreadable as a mesh: {error}", "file")
     faces = mesh.faces.reshape(-1, 4)[:, 1:]
-    return np.asarray(mesh.points, dtype=np.float64), np.asarray(faces, dtype=np.int64)
+    points = np.asarray(mesh.points, dtype=np.float64).reshape(-1, 3)
+    if points.size and not (np.isfinite(points).all() and np.abs(points).max() <= MAX_MAGNITUDE):
+        t.fail(f"{show(value)} has a vertex that is not finite or not within ±{e(MAX_MAGNITUDE)} ({DOCS})", "file")
+    return points, np.asarray(faces, dtype=np.int64)
 
 
 def pack(shape: Mesh):

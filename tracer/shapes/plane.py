@@ -8,6 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from tracer.kernel.vec import INF, dot, jit, madd, row3, sub
+from tracer.limits import unit
 
 KEYS = ("point", "normal")
 #: Whether the kernel hands this shape its rows of the triangle table.
@@ -23,8 +24,7 @@ class Plane:
 
 def parse(t, warnings: list) -> Plane:
     normal = t.direction("normal", Plane.normal)
-    return Plane(point=t.vector("point", Plane.point),
-                 normal=tuple(np.divide(normal, np.linalg.norm(normal)).tolist()))
+    return Plane(point=t.vector("point", Plane.point), normal=tuple(unit(normal).tolist()))
 
 
 def pack(shape: Plane):

@@ -9,6 +9,7 @@ import numpy as np
 
 from tracer.kernel.roots import crossings_between, stable_quadratic
 from tracer.kernel.vec import INF, dot, jit, madd, row3, sub, unit
+from tracer.limits import MIN_POSITIVE
 
 KEYS = ("center", "radius")
 #: Whether the kernel hands this shape its rows of the triangle table.
@@ -23,7 +24,8 @@ class Sphere:
 
 
 def parse(t, warnings: list) -> Sphere:
-    return Sphere(center=t.vector("center", Sphere.center), radius=t.number("radius", Sphere.radius, above=0))
+    return Sphere(center=t.vector("center", Sphere.center),
+                  radius=t.number("radius", Sphere.radius, above=0, at_least=MIN_POSITIVE))
 
 
 def pack(shape: Sphere):
