@@ -3,10 +3,19 @@
 ``.npy`` keeps the linear float64 values as they are; ``.png`` clamps to [0, 1]
 (NaN to 0), applies the scene's gamma if it has one, and stores round(255·x),
 so a value never wraps around as a bare ``astype(uint8)`` would (hard case 23).
+
+The path is checked before any tracing (:func:`check_output`), and the image is
+written to a temporary file beside it and renamed over it, so a failed write
+leaves an earlier file of that name as it was. The name is used as given:
+``out.NPY`` is written as ``out.NPY`` (a .npy file), never ``out.NPY.npy``.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
+import stat
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -26,22 +35,74 @@ def to_8bit(image: np.ndarray, gamma: float | None = None) -> np.ndarray:
     return np.rint(255.0 * x).astype(np.uint8)
 
 
+def _name_max(folder: Path) -> int:
+    try:
+        return os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return 255
+
+
 def check_output(path: str | Path) -> Path:
-    """Refuse an output path that cannot be written, before any work is spent on it."""
+    """Refuse an output path that cannot be written, before any work is spent on it:
+    a wrong suffix, a name too long, a missing folder, a folder or device in its place,
+    a folder that takes no new file (read-only, /proc)."""
     path = Path(path)
     if path.suffix.lower() not in FORMATS:
         raise OutputError(f"{path}: output must end in .png or .npy, got '{path.suffix or path.name}'")
-    if not path.parent.is_dir():
-        raise OutputError(f"{path}: the folder {path.parent} does not exist")
+    folder = path.parent
+    try:
+        if not folder.is_dir():
+            raise OutputError(f"{path}: the folder {folder} does not exist")
+        limit = _name_max(folder)
+        if len(os.fsencode(path.name)) > limit:
+            raise OutputError(f"{folder / (path.name[:40] + '...')}: the file name is {len(os.fsencode(path.name))} "
+                              f"bytes long, longer than the {limit} this file system allows")
+        if path.exists() or path.is_symlink():
+            mode = path.stat().st_mode
+            if stat.S_ISDIR(mode):
+                raise OutputError(f"{path}: is a folder; name the image file, e.g. {path / 'image.png'}")
+            if not stat.S_ISREG(mode):
+                raise OutputError(f"{path}: is not a regular file: the image is written as a new file")
+            if not os.access(path, os.W_OK):
+                raise OutputError(f"{path}: the file exists and is read-only")
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".raytree-", suffix=".tmp")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as error:
+        raise OutputError(f"{str(path)[:200]}: cannot be written: {error.strerror}") from None
     return path
 
 
 def write_image(path: str | Path, image: np.ndarray, gamma: float | None = None) -> Path:
     path = check_output(path)
-    if path.suffix.lower() == ".npy":
-        np.save(path, np.asarray(image, dtype=np.float64))
-    else:
-        from PIL import Image  # noqa: PLC0415 -- only when a PNG is written
+    try:
+        fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=".raytree-", suffix=".tmp")
+    except OSError as error:
+        raise OutputError(f"{path}: cannot be written: {error.strerror}") from None
+    try:
+        with os.fdopen(fd, "wb") as f:
+            if path.suffix.lower() == ".npy":
+                np.save(f, np.asarray(image, dtype=np.float64))
+            else:
+                from PIL import Image  # noqa: PLC0415 -- only when a PNG is written
 
-        Image.fromarray(to_8bit(image, gamma), mode="RGB").save(path)
+                Image.fromarray(to_8bit(image, gamma), mode="RGB").save(f, format="PNG")
+        os.chmod(temporary, _mode(path))
+        os.replace(temporary, path)
+    except BaseException as error:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        if isinstance(error, OSError):
+            raise OutputError(f"{path}: cannot be written: {error.strerror or error}") from None
+        raise
     return path
+
+
+def _mode(path: Path) -> int:
+    """An existing file's permissions, or those a new file gets (0o666 less the umask)."""
+    try:
+        return stat.S_IMODE(path.stat().st_mode)
+    except FileNotFoundError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
