@@ -96,9 +96,17 @@ def _announce_compile(what: str, run, stream=None):
     return result
 
 
-def chunk_count() -> int:
+#: Bytes of ray stacks one render may hold: a chunk's stack grows with max_depth
+#: (2·max_depth + 4 rows), so deep renders use fewer chunks (never fewer than threads).
+#: Each pixel is traced alone, so the chunks change nothing in the image.
+STACK_BYTES = 256 * 2**20
+
+
+def chunk_count(max_depth: int = 0) -> int:
     import numba  # noqa: PLC0415
-    return 32 * numba.get_num_threads()
+    threads = numba.get_num_threads()
+    per_chunk = kernel().stack_for(max_depth).nbytes
+    return max(threads, min(32 * threads, STACK_BYTES // per_chunk))
 
 
 def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int) -> tuple[np.ndarray, np.ndarray]:
@@ -110,8 +118,9 @@ def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int) -> tuple
     k = kernel()
     pixels = np.ascontiguousarray(pixels, dtype=np.int64).reshape(-1, 2)
     out = np.zeros((len(pixels), 3))
-    chunks = chunk_count()
-    stacks = k.stack_for(int(packed.ip[L.IP_MAX_DEPTH]), chunks)
+    max_depth = int(packed.ip[L.IP_MAX_DEPTH])
+    chunks = chunk_count(max_depth)
+    stacks = k.stack_for(max_depth, chunks)
     counts = np.zeros((chunks, 7), np.int64)  # rays by kind (4), then the unused recording counters
     if "image" not in _compiled:
         _announce_compile("image", lambda: k.render_pixels(packed, pixels[:0], 0, 0, out[:0], stacks, counts))
