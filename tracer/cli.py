@@ -11,9 +11,13 @@ import argparse
 import json
 import os
 import sys
+from pathlib import Path
 
+import numpy as np
+
+from tracer import limits
 from tracer.camera import CameraError
-from tracer.loader import SceneError, load_scene
+from tracer.loader import DEFAULT_SCENE, SceneError, load_scene
 from tracer.output import OutputError, check_output, write_image
 
 
@@ -35,6 +39,8 @@ def _add_overrides(p: argparse.ArgumentParser):
     g.add_argument("--spp", type=int, help="samples per pixel: 1 or k*k")
     g.add_argument("--depth", type=int, help="max_depth: 0 is plain ray casting")
     g.add_argument("--min-contribution", type=float, help="stop rays whose weight falls below this")
+    p.add_argument("--force", action="store_true",
+                   help="trace even where the work estimate passes its limit (24 hours)")
 
 
 def add_commands(sub) -> None:
@@ -64,14 +70,29 @@ def _parser() -> argparse.ArgumentParser:
     return top
 
 
-def _scene(args):
+#: The overrides, by the setting each one changes.
+OPTIONS = {"width": "--width", "height": "--height", "samples_per_pixel": "--spp", "max_depth": "--depth",
+           "min_contribution": "--min-contribution"}
+
+
+def _scene(args, pixels=None, what: str = "render"):
+    """The scene with the overrides, checked; its warnings (and the work estimate's)
+    are printed only once nothing is refused, so a refusal is the one line printed."""
     scene = load_scene(args.scene)
-    for warning in scene.warnings:
-        print(f"raytree: warning: {warning}", file=sys.stderr)
-    changes = {key: value for key, value in (
-        ("width", args.width), ("height", args.height), ("samples_per_pixel", args.spp),
-        ("max_depth", args.depth), ("min_contribution", args.min_contribution)) if value is not None}
-    return scene.with_settings(**changes) if changes else scene
+    file = Path(args.scene) if args.scene is not None else DEFAULT_SCENE
+    changes = {key: getattr(args, option[2:].replace("-", "_")) for key, option in OPTIONS.items()}
+    changes = {key: value for key, value in changes.items() if value is not None}
+    if changes:
+        names = {key: option if option[2:] == key else f"{option} ({key})" for key, option in OPTIONS.items()}
+        scene = scene.with_settings(where=f"{file}: command line", names=names, **changes)
+    if pixels is None:
+        pixels = scene.image.width * scene.image.height
+    warning, refusal = limits.work_problem(scene, pixels, what)
+    if refusal and not args.force:
+        raise SceneError(f"{file}: {refusal}")
+    for line in (*scene.warnings, *((f"{file}: {warning}",) if warning else ())):
+        print(f"raytree: warning: {line}", file=sys.stderr)
+    return scene
 
 
 def _progress():
@@ -87,9 +108,10 @@ def _progress():
 def cmd_render(args) -> int:
     from tracer.tracing import render  # noqa: PLC0415
 
-    scene = _scene(args)
     output = check_output(args.output)          # before the render, not after it
+    scene = _scene(args)
     result = render(scene, progress=_progress())
+    _check_finite(scene, np.isfinite(result.image).all())
     write_image(output, result.image, scene.render.gamma)
     if args.stats:
         print(json.dumps({**result.stats(), "width": scene.image.width, "height": scene.image.height,
@@ -99,21 +121,31 @@ def cmd_render(args) -> int:
 
 
 def cmd_inspect(args) -> int:
-    from tracer.raytree import format_tree, trace_pixel  # noqa: PLC0415
+    from tracer.raytree import format_tree, to_json_text, trace_pixel  # noqa: PLC0415
 
-    scene = _scene(args)
+    scene = _scene(args, pixels=1, what="inspect")
     i, j = args.pixel
+    width, height = scene.image.width, scene.image.height
+    if not (0 <= i < width and 0 <= j < height):
+        raise UsageError(f"raytree inspect: --pixel: pixel ({i}, {j}) is outside the {width}x{height} image "
+                         f"(columns 0..{width - 1}, rows 0..{height - 1})")
+    tree = trace_pixel(scene, i, j)
     try:
-        tree = trace_pixel(scene, i, j)
-    except ValueError as error:
-        raise UsageError(f"raytree inspect: --pixel: {error}") from None
-    if args.json:
-        # json's indenting encoder recurses about three frames per tree level.
-        sys.setrecursionlimit(max(sys.getrecursionlimit(), 4 * scene.render.max_depth + 1000))
-        print(json.dumps(tree.to_json(), indent=2))
-    else:
-        print(format_tree(tree, scene))
+        text = to_json_text(tree)
+    except ValueError:
+        _check_finite(scene, False)
+    print(text if args.json else format_tree(tree, scene))
     return 0
+
+
+def _check_finite(scene, finite: bool) -> None:
+    """The last guard of "a finite scene gives a finite image": the loader's limits are
+    meant to make this unreachable, and the fuzzing suite (tests/test_fuzz.py) checks it."""
+    if not finite:
+        file = scene.source if scene.source is not None else "<scene>"
+        raise SceneError(f"{file}: tracing gave a value that is not finite (NaN or inf), so nothing "
+                         "is written; the scene passed every limit, so this is a bug: please report it "
+                         "with the scene")
 
 
 COMMANDS = {"render": cmd_render, "inspect": cmd_inspect}

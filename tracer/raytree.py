@@ -11,6 +11,7 @@ image holds.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -179,8 +180,50 @@ def _evaluate(rays: list[Ray], background) -> None:
         ray.color = ray_color(ray, background)
 
 
+#: Levels of indentation in the text and JSON of a tree; deeper rays are written at this
+#: indentation (they carry their depth), so the output grows with the rays, not with depth².
+MAX_INDENT = 16
+
+
+def to_json_text(tree: PixelTree) -> str:
+    """:meth:`PixelTree.to_json` as text, one ray a line, as ``raytree inspect --json`` prints it.
+
+    A ray's line holds its fields up to ``"children": [``; its children follow, each
+    indented by one more level (up to MAX_INDENT), then a line closes it with ``tir``,
+    ``stop`` and ``color``. Built without recursion, so no depth needs a recursion
+    limit. A NaN or infinity raises ValueError: it would not be JSON.
+    """
+    def dump(x) -> str:
+        return json.dumps(x, allow_nan=False)
+
+    def closing(ray: Ray) -> str:
+        return f'"tir": {dump(ray.tir)}, "stop": {dump(ray.stop)}, "color": {dump(ray.color)}}}'
+
+    lines = [f'{{"pixel": {dump(list(tree.pixel))}, "color": {dump(tree.color)}, "samples": [']
+    stack = [(root, 0, False, k == len(tree.samples) - 1) for k, root in reversed(list(enumerate(tree.samples)))]
+    while stack:
+        ray, level, done, last = stack.pop()
+        pad, comma = "  " * (1 + min(level, MAX_INDENT)), "" if last else ","
+        if done:
+            lines.append(f"{pad}], {closing(ray)}{comma}")
+            continue
+        head = dump({"kind": ray.kind, "depth": ray.depth, "weight": ray.weight, "origin": ray.origin,
+                     "direction": ray.direction, "hit": dict(ray.hit.__dict__) if ray.hit else None,
+                     "local": ray.local, "shadow": [s.to_json() for s in ray.shadow]})[:-1]
+        if not ray.children:
+            lines.append(f'{pad}{head}, "children": [], {closing(ray)}{comma}')
+            continue
+        lines.append(f'{pad}{head}, "children": [')
+        stack.append((ray, level, True, last))
+        n = len(ray.children)
+        stack.extend((child, level + 1, False, k == n - 1) for k, child in reversed(list(enumerate(ray.children))))
+    lines.append(f'], "truncated": {dump(tree.truncated)}, "rays": {dump(tree.rays)}}}')
+    return "\n".join(lines)
+
+
 def format_tree(tree: PixelTree, scene: Scene, digits: int = 4) -> str:
-    """The tree as indented text, one ray a few lines, as ``raytree inspect`` prints it."""
+    """The tree as indented text, one ray a few lines, as ``raytree inspect`` prints it;
+    past MAX_INDENT levels the indentation stops growing and each line gives its depth."""
     def vec(v):
         return "(" + ", ".join(f"{x:.{digits}g}" for x in v) + ")"
 
@@ -215,25 +258,26 @@ def format_tree(tree: PixelTree, scene: Scene, digits: int = 4) -> str:
                          f"R·V = {s.r_dot_v:.{digits}g}, diffuse {vec(s.diffuse)}, specular {vec(s.specular)}")
         lines.append(f"{pad}local {vec(ray.local)}   kr = {h.kr:g}, kt = {h.kt:g}")
 
-    def tail(ray: Ray, indent: str):
+    def tail(ray: Ray, indent: str, capped: bool):
         if ray.hit is None:
             return
         pad = indent + "  "
         if ray.stop:
             reason = {"depth": "max_depth reached", "contribution": "weight below min_contribution"}[ray.stop]
             lines.append(f"{pad}(no further rays: {reason})")
-        lines.append(f"{pad}colour I = {vec(ray.color)}")
+        lines.append(f"{pad}colour I{f' of depth {ray.depth}' if capped else ''} = {vec(ray.color)}")
 
     def emit(root: Ray, indent: str):
-        stack = [(root, indent, False)]          # (ray, indent, children done?)
+        stack = [(root, 0, False)]               # (ray, level, children done?)
         while stack:
-            ray, ind, done = stack.pop()
+            ray, level, done = stack.pop()
+            ind = indent + "  " * min(level, MAX_INDENT)     # deeper rays say their depth instead
             if done:
-                tail(ray, ind)
+                tail(ray, ind, level >= MAX_INDENT)
                 continue
             head(ray, ind)
-            stack.append((ray, ind, True))
-            stack.extend((child, ind + "  ", False) for child in reversed(ray.children))
+            stack.append((ray, level, True))
+            stack.extend((child, level + 1, False) for child in reversed(ray.children))
 
     for root in tree.samples:
         if len(tree.samples) > 1:
