@@ -90,12 +90,11 @@ def file_problem(path, max_bytes: int) -> str | None:
         return "no such file"
     except OSError as error:
         return f"cannot be read: {error.strerror}"
-    if stat.S_ISDIR(st.st_mode):
-        return "is a folder, not a file"
     if not stat.S_ISREG(st.st_mode):
-        kind = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device" if stat.S_ISCHR(st.st_mode)
-                or stat.S_ISBLK(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode) else "special")
-        return f"is not a regular file ({kind})"
+        kind = ("a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode)
+                else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
+                else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a file")
+        return f"is {kind}, not a regular file"
     if st.st_size > max_bytes:
         return f"is {st.st_size / 2**20:.1f} MiB, above the limit of {max_bytes // 2**20} MiB ({DOCS})"
     return None

@@ -54,7 +54,7 @@ def load_scene(path: str | Path | None = None) -> Scene:
     if problem == "no such file":
         raise SceneError(f"{path}: no such scene file")
     if problem:
-        raise SceneError(f"{path}: {problem}: a scene is a TOML file" if "regular" in problem or "folder" in problem
+        raise SceneError(f"{path}: {problem}: a scene is a TOML file" if "regular" in problem
                          else f"{path}: the scene file {problem}")
     try:
         text = limits.read_bounded(path, limits.MAX_SCENE_BYTES).decode("utf-8")

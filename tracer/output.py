@@ -47,6 +47,9 @@ def check_output(path: str | Path) -> Path:
     a wrong suffix, a name too long, a missing folder, a folder or device in its place,
     a folder that takes no new file (read-only, /proc)."""
     path = Path(path)
+    with contextlib.suppress(OSError):
+        if path.is_dir():
+            raise OutputError(f"{path}: is a folder; name the image file, e.g. {path / 'image.png'}")
     if path.suffix.lower() not in FORMATS:
         raise OutputError(f"{path}: output must end in .png or .npy, got '{path.suffix or path.name}'")
     folder = path.parent
