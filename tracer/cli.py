@@ -76,8 +76,8 @@ OPTIONS = {"width": "--width", "height": "--height", "samples_per_pixel": "--spp
 
 
 def _scene(args, pixels=None, what: str = "render"):
-    """The scene with the overrides, checked; its warnings (and the work estimate's)
-    are printed only once nothing is refused, so a refusal is the one line printed."""
+    """The scene with the overrides, checked, and its warnings (the work estimate's too),
+    for the command to print once it refuses nothing: a refusal is the one line printed."""
     scene = load_scene(args.scene)
     file = Path(args.scene) if args.scene is not None else DEFAULT_SCENE
     changes = {key: getattr(args, option[2:].replace("-", "_")) for key, option in OPTIONS.items()}
@@ -90,9 +90,12 @@ def _scene(args, pixels=None, what: str = "render"):
     warning, refusal = limits.work_problem(scene, pixels, what)
     if refusal and not args.force:
         raise SceneError(f"{file}: {refusal}")
-    for line in (*scene.warnings, *((f"{file}: {warning}",) if warning else ())):
+    return scene, (*scene.warnings, *((f"{file}: {warning}",) if warning else ()))
+
+
+def _warn(warnings) -> None:
+    for line in warnings:
         print(f"raytree: warning: {line}", file=sys.stderr)
-    return scene
 
 
 def _progress():
@@ -109,7 +112,8 @@ def cmd_render(args) -> int:
     from tracer.tracing import render  # noqa: PLC0415
 
     output = check_output(args.output)          # before the render, not after it
-    scene = _scene(args)
+    scene, warnings = _scene(args)
+    _warn(warnings)
     result = render(scene, progress=_progress())
     _check_finite(scene, np.isfinite(result.image).all())
     write_image(output, result.image, scene.render.gamma)
@@ -123,12 +127,13 @@ def cmd_render(args) -> int:
 def cmd_inspect(args) -> int:
     from tracer.raytree import format_tree, to_json_text, trace_pixel  # noqa: PLC0415
 
-    scene = _scene(args, pixels=1, what="inspect")
+    scene, warnings = _scene(args, pixels=1, what="inspect")
     i, j = args.pixel
     width, height = scene.image.width, scene.image.height
     if not (0 <= i < width and 0 <= j < height):
         raise UsageError(f"raytree inspect: --pixel: pixel ({i}, {j}) is outside the {width}x{height} image "
                          f"(columns 0..{width - 1}, rows 0..{height - 1})")
+    _warn(warnings)
     tree = trace_pixel(scene, i, j)
     try:
         text = to_json_text(tree)
@@ -172,7 +177,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
 
     def dispatch():
-        args = _parser().parse_args(argv)
+        args, unknown = _parser().parse_known_args(argv)
+        if unknown:      # named with the command, not as the top-level parser would
+            raise UsageError(f"raytree {args.command}: unrecognized arguments: {' '.join(unknown)} "
+                             f"(see raytree {args.command} --help)")
         return COMMANDS[args.command](args)
     return run(dispatch)
 
