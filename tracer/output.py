@@ -68,11 +68,14 @@ def check_output(path: str | Path) -> Path:
                 raise OutputError(f"{path}: is not a regular file: the image is written as a new file")
             if not os.access(path, os.W_OK):
                 raise OutputError(f"{path}: the file exists and is read-only")
+    except OSError as error:
+        raise OutputError(f"{str(path)[:200]}: cannot be written: {error.strerror}") from None
+    try:                                        # the one sure test: make a file there
         fd, probe = tempfile.mkstemp(dir=folder, prefix=".raytree-", suffix=".tmp")
         os.close(fd)
         os.unlink(probe)
     except OSError as error:
-        raise OutputError(f"{str(path)[:200]}: cannot be written: {error.strerror}") from None
+        raise OutputError(f"{path}: cannot create a file in {folder}: {error.strerror}") from None
     return path
 
 
