@@ -14,7 +14,8 @@ paths that are folders, FIFOs or devices). Each case runs ``raytree`` in this pr
 - never an exception, a numpy RuntimeWarning, or a case longer than ``SECONDS``.
 
 The work limit is scaled down for the run (``limits.MAX_SECONDS``), so that every case the
-command accepts traces in milliseconds and the ones it refuses exercise the refusal.
+command accepts traces in milliseconds and the ones it refuses exercise the refusal;
+``--force``, which lifts it, is left to tests/test_bad_input.py.
 
 In CI each test runs ``RAYTREE_FUZZ_EXAMPLES`` cases (default 1000, 3000 in all, about
 45 s on two cores); a longer run, and another seed:

@@ -136,9 +136,10 @@ def cmd_inspect(args) -> int:
     _warn(warnings)
     tree = trace_pixel(scene, i, j)
     try:
-        text = to_json_text(tree)
+        text = to_json_text(tree)                 # checks every number, for the text too
     except ValueError:
-        _check_finite(scene, False)
+        text = None
+    _check_finite(scene, text is not None)
     print(text if args.json else format_tree(tree, scene))
     return 0
 

@@ -101,7 +101,8 @@ def file_problem(path, max_bytes: int) -> str | None:
 
 
 def read_bounded(path, max_bytes: int) -> bytes:
-    """The bytes of a regular file, refusing (OSError-free) past ``max_bytes`` even if it grew."""
+    """The bytes of a file, read with a bound: ValueError past ``max_bytes`` (a file may grow
+    after :func:`file_problem` looked at it)."""
     with open(path, "rb") as f:
         data = f.read(max_bytes + 1)
     if len(data) > max_bytes:
@@ -124,7 +125,8 @@ def structure_problem(data) -> tuple[tuple, str] | None:
             if isinstance(value, (dict, list)):
                 stack.append((value, (*path, key)))
             elif isinstance(value, int) and not isinstance(value, bool) and not INT64_MIN <= value <= INT64_MAX:
-                return (*path, key), (f"integer {value} is outside the 64-bit range "
+                text = str(value) if value.bit_length() < 1000 else f"of about {int(value.bit_length() * 0.30103)} digits"
+                return (*path, key), (f"integer {text} is outside the 64-bit range "
                                       f"{INT64_MIN}..{INT64_MAX} that TOML and the tracer allow")
     return None
 
