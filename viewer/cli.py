@@ -30,11 +30,7 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def _scene(name: str | None) -> tracer.Scene:
-    if name is None:
-        return tracer.load_scene()
-    if not Path(name).exists():
-        raise UsageError(f"raytree: {name}: no such scene file (lessons come with the lessons package)")
-    return tracer.load_scene(name)
+    return tracer.load_scene(name)     # None: the built-in scene; any bad path is one clear line
 
 
 def view(argv: list[str]) -> int:
