@@ -15,7 +15,7 @@ import moderngl
 from imgui_bundle import imgui
 
 from tracer.output import to_8bit
-from viewer import menus, panels, tree_panels
+from viewer import lesson_panel, menus, panels, tree_panels
 from viewer.gl.scene_renderer import SceneRenderer
 from viewer.overlay import frame_lines, lights_and_eye
 from viewer.picking import fit_image, pane_to_pixel, pixel_to_pane
@@ -54,8 +54,10 @@ class Viewer:
     """Draws ``state``: owns the GL side (a :class:`SceneRenderer` per GL context) and
     remembers which revision of each part of the state it last drew."""
 
-    def __init__(self, state: ViewerState):
+    def __init__(self, state: ViewerState, lesson=None):
         self.state = state
+        self.lesson = lesson                     # lessons: a lessons.runner.LessonRun, or None
+        self.markdown = lesson_panel.Markdown() if lesson is not None else None
         self._ctx = None
         self.renderer: SceneRenderer | None = None
         self._drawn: dict[str, object] = {}      # part -> the state's revision drawn last
@@ -68,10 +70,14 @@ class Viewer:
         tracer, so drawing more would only slow it."""
         job = self.state.progressive
         busy = not job.progress.done or job.version != self._drawn.get("image") or self.state.tracing
+        if self.lesson is not None and self.lesson.animating:       # lessons: animate at frame rate
+            return 1 / 30
         return 1 / 20 if busy else 0.25
 
     def close(self) -> None:
         """Release the GL objects (the state is its owner's to close)."""
+        if self.markdown is not None:                # lessons: rich_md's textures, while GL lives
+            self.markdown.close()
         if self.renderer is not None:
             self.renderer.release()
             self.renderer, self._ctx = None, None
@@ -85,6 +91,8 @@ class Viewer:
         if ctx is not self._ctx:                     # a new context: everything is drawn anew
             self._ctx, self.renderer, self._drawn = ctx, SceneRenderer(ctx), {}
         state.poll()                                 # trees traced meanwhile, a changed file
+        if self.lesson is not None:                  # lessons: animation, ray highlight, live task check
+            self.lesson.advance(imgui.get_io().delta_time)
         if self._drawn.get("theme") != state.theme:
             (imgui.style_colors_light if state.theme == "light" else imgui.style_colors_dark)()
             self._drawn["theme"] = state.theme
@@ -100,7 +108,11 @@ class Viewer:
         menus.menu_bar(state)
         self._scene_pane()
         self._image_pane()
-        panels.controls(state, self.layout.controls)
+        controls = self.layout.controls
+        if self.lesson is not None:                  # lessons: the lesson panel above the controls
+            lesson_rect, controls = lesson_panel.split(controls)
+            lesson_panel.panel(self.lesson, lesson_rect, self.markdown)
+        panels.controls(state, controls)
         tree_panels.inspector(state, self.layout.inspector)
         tree_panels.diagram(state, self.layout.diagram)
         if state.show_help:
@@ -127,13 +139,18 @@ class Viewer:
         state, renderer = self.state, self.renderer
         if self._changed("geometry", state.geometry_revision):
             renderer.set_scene(state.scene)
-        if self._changed("frame", state.frame_revision):
+        lesson = self.lesson
+        if self._changed("frame", (state.frame_revision, lesson.revision if lesson else 0)):
             frame, self.frame_labels = frame_lines(state.scene, state.radius, state.theme)
+            if lesson is not None:                   # lessons: the parts of the frame a step hides
+                frame, self.frame_labels = lesson.filter_frame(frame, self.frame_labels)
             renderer.set_lines("frame", frame)
             positions, colors, self.marker_labels = lights_and_eye(state.scene, state.theme)
             renderer.set_points("markers", positions, colors, 10.0)
         if self._changed("lines", state.lines_revision):
             renderer.set_lines("rays", state.ray_lines(), see_through=True)
+        if lesson is not None and self._changed("lesson", (lesson.revision, id(state.traced), state.theme)):
+            renderer.set_lines("lesson", lesson_panel.lines(lesson, state.theme), see_through=True)   # lessons
         x, y, w, h = self.layout.scene
         viewport = (int(x * scale), int(height - (y + h) * scale), int(w * scale), int(h * scale))
         orbit, radius = state.orbit, state.radius
@@ -159,7 +176,12 @@ class Viewer:
                 self.state.pan_view(dx, dy, max(h, 1))
         if imgui.is_item_hovered() and io.mouse_wheel:
             self.state.zoom_view(io.mouse_wheel)
-        tree_panels.scene_labels(self.state, self.frame_labels + self.marker_labels, self.view, self.proj, (x, y, w, h))
+        labels = self.frame_labels + self.marker_labels
+        if self.lesson is not None and "labels" in self.lesson.hidden:       # lessons: labels hidden
+            labels = []
+        tree_panels.scene_labels(self.state, labels, self.view, self.proj, (x, y, w, h))
+        if self.lesson is not None:                  # lessons: the step's labels and pointers
+            lesson_panel.annotations(self.lesson, self.view, self.proj, (x, y, w, h))
         imgui.set_cursor_pos((8, 6))
         imgui.text_disabled("3D scene: drag to orbit, right-drag to pan, wheel to zoom; V: view from the eye")
         imgui.end()
@@ -203,6 +225,8 @@ class Viewer:
         if io.want_text_input:
             return None
         state, ctrl, pressed = self.state, io.key_ctrl, imgui.is_key_pressed
+        if self.lesson is not None and not ctrl and lesson_panel.keys(self.lesson):   # lessons: → ← Space PgUp PgDn
+            return None
         if ctrl and pressed(imgui.Key.z):
             state.undo()
         elif ctrl and pressed(imgui.Key.y):

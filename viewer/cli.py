@@ -17,6 +17,7 @@ import tracer
 from tracer import cli as tracer_cli
 from tracer.cli import Parser, UsageError
 from tracer.table import did_you_mean
+from viewer import lesson_cli
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -49,21 +50,34 @@ def view(argv: list[str]) -> int:
     scene = _scene(args.scene)
     for warning in scene.warnings:
         print(f"raytree: warning: {warning}", file=sys.stderr)
-    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
-        raise UsageError("raytree view: no display to open a window on (DISPLAY is unset); "
-                         "`raytree snapshot` draws the same frame offscreen and `raytree render` the image")
-    from viewer.app import Viewer  # noqa: PLC0415
-    from viewer.gl.context import Window  # noqa: PLC0415
+    need_display("raytree view")
     from viewer.state import ViewerState  # noqa: PLC0415
 
+    def start(state):
+        if args.pixel:
+            state.select_pixel(tuple(args.pixel))
+    return run_window(lambda: ViewerState(scene), args, start)
+
+
+def need_display(prog: str) -> None:
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise UsageError(f"{prog}: no display to open a window on (DISPLAY is unset); "
+                         "`raytree snapshot` draws the same frame offscreen and `raytree render` the image")
+
+
+def run_window(make_state, args, start=None, title: str = "raytree") -> int:
+    """The window loop of ``raytree view`` and ``raytree lesson``: ``start(state)`` may return a
+    lesson run for the viewer to play (``args``: size, frames, seconds, screenshot)."""
+    from viewer.app import Viewer  # noqa: PLC0415
+    from viewer.gl.context import Window  # noqa: PLC0415
+
     try:
-        window = Window("raytree", args.size)
+        window = Window(title, args.size)
     except RuntimeError as error:
-        raise UsageError(f"raytree view: cannot open a window: {error}") from None
-    state = ViewerState(scene)
-    viewer = Viewer(state)
-    if args.pixel:
-        state.select_pixel(tuple(args.pixel))
+        raise UsageError(f"{title}: cannot open a window: {error}") from None
+    state = make_state()
+    lesson = start(state) if start is not None else None
+    viewer = Viewer(state, lesson)
     started = time.monotonic()
     try:
         while not window.should_close:
@@ -92,12 +106,19 @@ def view(argv: list[str]) -> int:
 
 def snapshot(argv: list[str]) -> int:
     p = Parser(prog="raytree snapshot",
-                description="Offscreen (EGL) picture of the whole viewer frame, as PNG; no display needed.")
-    p.add_argument("scene", help="scene file (TOML)")
+                description="Offscreen (EGL) picture of the whole viewer frame, as PNG; no display needed. "
+                            "For a lesson: one PNG per step, each animation at its end.")
+    p.add_argument("scene", help="scene file (TOML), or a lesson (raytree lesson list)")
     p.add_argument("-o", "--output", required=True, help="folder for the PNG(s)")
     p.add_argument("--pixel", nargs=2, type=int, metavar=("I", "J"), help="select this pixel: its ray tree is drawn")
     p.add_argument("--size", type=_size, default=(1600, 900), help="frame size WxH (default 1600x900)")
+    p.add_argument("--step", type=int, help="a lesson's step K only (default: every step)")
     args = p.parse_args(argv)
+    if lesson_cli.names_a_lesson(args.scene):
+        found = lesson_cli.open_lesson(args.scene, "raytree snapshot")
+        steps = [lesson_cli.check_step(found, args.step, "raytree snapshot")] if args.step else None
+        lesson_cli.snapshot_lesson(found, Path(args.output), args.size, steps)
+        return 0
     scene = _scene(args.scene)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
@@ -136,8 +157,8 @@ def take_snapshot(scene: tracer.Scene, path, size=(1600, 900), pixel=None, view_
             state.close()
 
 
-VIEWER_COMMANDS = {"view": view, "snapshot": snapshot}
-NOT_YET = {"lesson": "list or open the scripted lessons", "bench": "the speed-against-error report"}
+VIEWER_COMMANDS = {"view": view, "snapshot": snapshot, "lesson": lesson_cli.lesson}
+NOT_YET = {"bench": "the speed-against-error report"}
 
 
 def _help() -> str:
@@ -147,6 +168,7 @@ def _help() -> str:
     sub = top.add_subparsers(dest="command", parser_class=Parser)
     sub.add_parser("view", help="the interactive viewer (GLFW window)", add_help=False)
     sub.add_parser("snapshot", help="offscreen (EGL) pictures of the viewer frame", add_help=False)
+    sub.add_parser("lesson", help="list the scripted lessons, or play one in the viewer", add_help=False)
     tracer_cli.add_commands(sub)
     for name, text in NOT_YET.items():
         sub.add_parser(name, help=f"{text} (not part of this installation yet)", add_help=False)
