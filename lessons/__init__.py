@@ -16,8 +16,16 @@ LESSONS_DIR = Path(__file__).resolve().parent
 
 
 def lesson_paths() -> list[Path]:
-    """The lessons that come with raytree, in teaching order (their file names start with it)."""
-    return sorted(LESSONS_DIR.glob("*.toml"))
+    """The lessons that come with raytree, in teaching order (their file names start with it);
+    relative to the working directory when they are under it (messages read shorter)."""
+    return [_short(p) for p in sorted(LESSONS_DIR.glob("*.toml"))]
+
+
+def _short(path: Path) -> Path:
+    try:
+        return path.relative_to(Path.cwd())
+    except ValueError:
+        return path
 
 
 def find_lesson(name: str) -> Path | None:

@@ -46,20 +46,22 @@ class Spec:
 _PIXEL, _RAY, _SHADOW = ("pixel",), ("pixel", "ray", "sample"), ("pixel", "ray", "sample", "light")
 SPECS = {
     "param": Spec("value", ("param",), "{param}", XYZ, ("param",)),
-    "camera.n": Spec("vector", (), "the view-plane normal n", XYZ),
-    "camera.u": Spec("vector", (), "u = n × v", XYZ),
-    "camera.v": Spec("vector", (), "v = up′/|up′|", XYZ),
-    "camera.up_prime": Spec("vector", (), "up′ = up − (up·n)n", XYZ),
-    "camera.eye_world": Spec("vector", (), "the eye in the world, e·M + r", XYZ),
+    "camera.n": Spec("vector", (), "n", XYZ),
+    "camera.u": Spec("vector", (), "u", XYZ),
+    "camera.v": Spec("vector", (), "v", XYZ),
+    "camera.up_prime": Spec("vector", (), "up′", XYZ),
+    "camera.eye_world": Spec("vector", (), "the eye in the world", XYZ),
+    "camera.fov": Spec("number", (), "the horizontal field of view in degrees"),
     "camera.du": Spec("number", (), "Δu = (wr − wl)/MAXCOL"),
     "camera.dv": Spec("number", (), "Δv = (wt − wb)/MAXROW"),
-    "vcs": Spec("vector", ("point", "object"), "(a, b, c) = (p − r)Mᵀ of {where}", ABC),
+    "vcs": Spec("vector", ("point", "object"), "(a, b, c) of {where}", ABC),
     "pixel.window_point": Spec("vector", _PIXEL, "the window point (u_i, v_j, 0) of {pixel}", UVN),
     "pixel.direction": Spec("vector", _PIXEL, "dir = (u_i, v_j, E)M of {pixel}", XYZ),
     "pixel.color": Spec("vector", _PIXEL, "the colour of {pixel}", RGB),
-    "pixel.change_with_depth": Spec("number", _PIXEL, "how much {pixel} changes if max_depth goes up by one"),
+    "pixel.change_with_depth": Spec("number", _PIXEL, "how much {pixel} changes (in 1/255) if max_depth goes up by one"),
     "tree.rays": Spec("number", ("pixel", "kind"), "the number of {kind}rays in the tree of {pixel}"),
     "tree.depth": Spec("number", _PIXEL, "the depth of the tree of {pixel}"),
+    "tree.growth_with_depth": Spec("number", _PIXEL, "the rays the tree of {pixel} gains if max_depth goes up by one"),
     "ray.object": Spec("text", _RAY, "what {ray} hits"),
     "ray.t": Spec("number", _RAY, "t at the hit of {ray}"),
     "ray.weight": Spec("number", _RAY, "the weight of {ray}"),
@@ -72,6 +74,7 @@ SPECS = {
     "ray.point": Spec("vector", _RAY, "the hit point of {ray}", XYZ),
     "ray.normal": Spec("vector", _RAY, "the normal N at the hit of {ray}", XYZ),
     "ray.local": Spec("vector", _RAY, "I_local at the hit of {ray}", RGB),
+    "ray.surface": Spec("vector", _RAY, "the surface colour Od at the hit of {ray}", RGB),
     "ray.object_origin": Spec("vector", _RAY, "o′ = A⁻¹(o − b), the origin of {ray} in its object's space", XYZ),
     "ray.object_direction": Spec("vector", _RAY, "d′ = A⁻¹d, the direction of {ray} in its object's space", XYZ),
     "ray.object_point": Spec("vector", _RAY, "p′ = o′ + t·d′, the hit of {ray} in its object's space", XYZ),
@@ -112,12 +115,16 @@ class Quantity:
         pixel = self.pixel or default_pixel
         pixel_text = f"pixel ({pixel[0]}, {pixel[1]})" if pixel else "the selected pixel"
         ray = " → ".join(self.ray)
-        where = self.object or (f"p = {fmt(list(self.point))}" if self.point else "")
+        where = f"the {self.object}" if self.object else (f"p = {fmt(list(self.point))}" if self.point else "")
         text = self.spec.what.format(pixel=pixel_text, ray=f"the {ray} ray of {pixel_text}", light=self.light,
                                      kind=f"{self.kind} " if self.kind else "", param=self.param, where=where)
         if self.component is not None:
             names = self.spec.components or XYZ
-            text = f"{names[self.component]} of {text}"
+            name = names[self.component]
+            if self.of == "vcs":
+                text = f"{name} = (p − r)·{'uvn'[self.component]} of {where}"
+            else:
+                text = f"{name} of {text}"
         return text
 
 
@@ -127,6 +134,8 @@ def fmt(value) -> str:
         return "yes" if value else "no"
     if isinstance(value, (int, float, np.floating)):
         x = float(value)
+        if abs(x) < 1e-12:
+            return "0"
         return f"{x:.4g}" if x != int(x) or abs(x) >= 1e6 else str(int(x))
     if isinstance(value, (list, tuple, np.ndarray)):
         return "(" + ", ".join(fmt(float(x)) for x in value) + ")"
@@ -164,6 +173,7 @@ class Model:
     image: np.ndarray | None = None                # the finished image of ``scene``, if known
     image_rays: dict | None = None                 # its rays by kind, with "total"
     reference: np.ndarray | None = None            # this step's own image, for image.difference
+    render_ok: bool = False                        # may trace a whole image itself (no render running)
 
     def tree(self, pixel) -> tracer.PixelTree:
         pixel = pixel or self.pixel
@@ -194,6 +204,10 @@ def _value(q: Quantity, m: Model):
         except (KeyError, IndexError, ValueError, AttributeError):
             raise Unavailable(f"the scene has no parameter {q.param}") from None
     if of.startswith("camera."):
+        if of == "camera.fov":
+            wl, wr, _, _ = cam.window
+            eu, _, en = cam.eye
+            return math.degrees(math.atan((wr - eu) / -en) + math.atan((eu - wl) / -en))
         if of == "camera.du" or of == "camera.dv":
             du, dv = cam.pixel_step(m.scene.image.width, m.scene.image.height)
             return du if of == "camera.du" else dv
@@ -217,7 +231,10 @@ def _value(q: Quantity, m: Model):
         return _list(tree.color)
     if of == "pixel.change_with_depth":
         deeper = m.scene.with_settings(max_depth=m.scene.render.max_depth + 1)
-        return float(np.abs(np.subtract(m.trees.get(deeper, tree.pixel).color, tree.color)).max())
+        return float(np.abs(np.subtract(m.trees.get(deeper, tree.pixel).color, tree.color)).max() * 255)
+    if of == "tree.growth_with_depth":
+        deeper = m.scene.with_settings(max_depth=m.scene.render.max_depth + 1)
+        return float(sum(m.trees.get(deeper, tree.pixel).rays.values()) - sum(tree.rays.values()))
     if of == "tree.rays":
         return sum(tree.rays.values()) if q.kind is None else tree.rays.get(q.kind, 0)
     if of == "tree.depth":
@@ -245,6 +262,8 @@ def _ray(q: Quantity, ray: tracer.Ray, scene: tracer.Scene):
         return _list(getattr(h, field))
     if field == "local":
         return _list(ray.local)
+    if field == "surface":
+        return _list(h.surface_color)
     if field.startswith("object_"):
         o, d, p = object_space_ray(ray, scene)
         if field == "object_radius":
@@ -283,7 +302,11 @@ def _shadow(q: Quantity, ray: tracer.Ray, scene: tracer.Scene):
 
 def _image(q: Quantity, m: Model):
     if m.image is None or m.image_rays is None:
-        raise Pending("the image is still being traced")
+        if not m.render_ok:
+            raise Pending("the image is still being traced")
+        # Only when no progressive render runs: numba's parallel kernels want one launcher.
+        result = tracer.render(m.scene)
+        m.image, m.image_rays = result.image, result.rays.as_dict()
     if q.of == "image.rays":
         return float(m.image_rays["total" if q.kind is None else q.kind])
     if m.reference is None:

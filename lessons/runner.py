@@ -228,7 +228,7 @@ class LessonRun:
             self.trees.put(state.scene, traced.tree.pixel, traced.tree)
         image = self._finished_image()
         rays = state.progressive.progress.rays.as_dict() if image is not None else None
-        return Model(state.scene, state.pixel, self.trees, image, rays, self._reference)
+        return Model(state.scene, state.pixel, self.trees, image, rays, self._reference, render_ok=image is not None)
 
     def value(self, quantity) -> str:
         """A quantity as text, for labels and the watch list (cached while nothing changed)."""
@@ -276,6 +276,11 @@ class LessonRun:
                     continue
                 end = np.array(ray.hit.point) if ray.hit else np.add(ray.origin, np.multiply(ray.direction, 2.0))
                 point = 0.5 * (np.array(ray.origin) + end)
+            elif label.where == "pixel":             # the selected pixel's window point (u_i, v_j, 0)
+                if self.state.pixel is None:
+                    continue
+                cam, (w, h) = scene.camera, (scene.image.width, scene.image.height)
+                point = cam.to_wcs(cam.pixel_point(*self.state.pixel, w, h))
             else:
                 cam = scene.camera
                 point = {"eye": cam.eye_world, "vrp": np.array(cam.vrp, np.float64),

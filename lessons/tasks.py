@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 
 from lessons import params
-from lessons.format import Condition, Task
+from lessons.task_format import Condition, Task
 from lessons.quantities import Model, Pending, Unavailable, evaluate, fmt
 
 WORDS = {"below": "below", "above": "above", "at_most": "at most", "at_least": "at least", "equals": ""}
@@ -72,10 +72,11 @@ def check_goal(task: Task, model: Model) -> Check:
     if task.smallest is not None:
         lower = _one_lower(model, task.smallest)
         if lower is not None:
-            below = Model(lower, model.pixel, model.trees)
+            below = Model(lower, model.pixel, model.trees, reference=model.reference, render_ok=model.render_ok)
             if all(holds(c, below)[0] for c in task.goal):
                 value = params.read(lower, task.smallest)
-                return Check(False, f"not yet: it also holds with {task.smallest} = {value}: choose the smallest")
+                name = task.smallest.split(".")[-1]
+                return Check(False, f"not yet: it also holds with {name} = {value}: choose the smallest")
     parts = "; ".join(holds(c, model)[1] for c in task.goal)
     return Check(True, f"right: {parts}")
 

@@ -40,11 +40,17 @@ def lesson(argv: list[str]) -> int:
     need_display("raytree lesson")
     from viewer.state import ViewerState  # noqa: PLC0415
 
+    runs = []
+
     def start(state):
-        run = LessonRun(found, state, tasks=not args.no_tasks)
-        run.go(step)
-        return run
-    return run_window(lambda: ViewerState(found.scene_at(0)), args, start, f"raytree: {found.title}")
+        runs.append(LessonRun(found, state, tasks=not args.no_tasks))
+        runs[0].go(step)
+        return runs[0]
+    status = run_window(lambda: ViewerState(found.scene_at(0)), args, start, f"raytree: {found.title}")
+    if runs:      # where the class stopped: the next lecture can start there
+        print(f"raytree: {found.name}: left at step {runs[0].number} of {len(found.steps)} "
+              f"(raytree lesson {found.name} --step {runs[0].number} goes on from there)", file=sys.stderr)
+    return status
 
 
 def names_a_lesson(name: str) -> bool:

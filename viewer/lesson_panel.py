@@ -10,11 +10,13 @@ window and the EGL offscreen target alike (ImGui 1.92 builds glyphs on demand, a
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from imgui_bundle import imgui
 
-from lessons.quantities import fmt
 from lessons.slides import slide_names
+from tracer.loader import ASSETS
 from viewer.explain import formula_lines
 from viewer.lines import DASHED, SOLID, LineSet
 from viewer.orbit import project
@@ -25,6 +27,12 @@ NEXT_KEYS = (imgui.Key.right_arrow, imgui.Key.space, imgui.Key.page_down)      #
 PREVIOUS_KEYS = (imgui.Key.left_arrow, imgui.Key.page_up)
 LESSON_SHARE = 0.56          # of the right-hand column's height, above the controls
 OBJECT_SPACE = {"dark": (0.8, 0.6, 1.0, 0.9), "light": (0.45, 0.2, 0.65, 0.9)}
+
+
+#: Merged into rich_md's fonts for the glyphs Roboto lacks (Mᵀ, M⁻¹, Iₗ, →): the project's font,
+#: else the system's DejaVu Sans where there is one.
+MERGE_FONTS = (ASSETS / "fonts" / "DejaVuSans.ttf", Path("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"))
+ESCAPE = str.maketrans({c: "\\" + c for c in "\\`*_[]<>#|~"})
 
 
 class Markdown:
@@ -43,7 +51,9 @@ class Markdown:
             try:
                 from imgui_bundle import rich_md  # noqa: PLC0415
                 self._md = rich_md
-                self._context = rich_md.create_context(rich_md.MarkdownOptions())
+                options = rich_md.MarkdownOptions()
+                options.font_options.merge_fonts = [str(p) for p in MERGE_FONTS if p.is_file()][:1]
+                self._context = rich_md.create_context(options)
                 self._imgui = imgui.get_current_context()
             except Exception:  # noqa: BLE001 -- no rich_md in this imgui-bundle: plain text below
                 self.available = False
@@ -52,6 +62,14 @@ class Markdown:
             self._md.render(text)
         else:
             imgui.text_wrapped(text)
+
+    def plain(self, text: str, colour=None) -> None:
+        """A line of plain text in the Markdown's fonts (its characters escaped), wrapped."""
+        if colour is not None:
+            imgui.push_style_color(imgui.Col_.text, colour)
+        self.render(text.translate(ESCAPE))
+        if colour is not None:
+            imgui.pop_style_color()
 
     def close(self) -> None:
         """Free its textures while the GL target still lives (Viewer.close does)."""
@@ -81,16 +99,16 @@ def panel(run, rect, markdown: Markdown) -> None:
     imgui.separator()
     markdown.render(f"## {step.title}\n\n{step.text}")
     if run.problem:
-        imgui.text_colored(WRONG, f"(this step: {run.problem})")
+        markdown.plain(f"(this step: {run.problem})", WRONG)
     expanded = run.expanded()
     if expanded is not None:
         ray, scene = expanded
         if imgui.collapsing_header(f"The {' → '.join(step.expand)} ray, number by number", imgui.TreeNodeFlags_.default_open):
             for line in formula_lines(ray, scene):
-                imgui.text_wrapped(line)
-    for watch in step.watch:
-        imgui.bullet()
-        imgui.text_wrapped(f"{watch.label} = {run.value(watch.quantity)}")
+                markdown.plain(line)
+    if step.watch:
+        markdown.render("\n".join(f"- {w.label.translate(ESCAPE)} = **{run.value(w.quantity).translate(ESCAPE)}**"
+                                   for w in step.watch))
     if step.task is not None:
         imgui.separator()
         if run.tasks_on:
@@ -138,12 +156,9 @@ def _task(run, task, markdown: Markdown) -> None:
         run.show_answer()
     result = run.result
     if result.message:
-        colour = WAITING if result.right is None else RIGHT if result.right else WRONG
-        imgui.push_style_color(imgui.Col_.text, colour)
-        imgui.text_wrapped(result.message)
-        imgui.pop_style_color()
+        markdown.plain(result.message, WAITING if result.right is None else RIGHT if result.right else WRONG)
     if task.hint and result.right is False:
-        imgui.text_disabled(f"hint: {task.hint}")
+        markdown.plain(f"hint: {task.hint}", imgui.get_style_color_vec4(imgui.Col_.text_disabled))
 
 
 # ---- the 3D pane ------------------------------------------------------------------------------
@@ -196,10 +211,3 @@ def keys(run) -> bool:
     return False
 
 
-def status_line(run) -> str:
-    """One line for a window title or a log: "Step 3 of 6: Shadow rays"."""
-    step = run.step
-    return f"Step {step.number} of {run.count}: {step.title}" if step else run.lesson.title
-
-
-__all__ = ["Markdown", "annotations", "fmt", "keys", "lines", "panel", "split", "status_line"]
