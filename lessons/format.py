@@ -165,16 +165,28 @@ def load_lesson(path: str | Path) -> Lesson:
         top.fail("must be one or more [[step]] tables", "step")
     lesson = Lesson(name=path.stem, title=top.string("title", ""), summary=top.string("summary", ""),
                     path=path, scene_source=source, base=base, steps=())
-    built, previous = [], None
+    built = []
     for number, table in enumerate(steps, 1):
         step = _step(LessonTable(str(path), f"step {number}", table, STEP_KEYS), number)
         built.append(step)
         lesson = Lesson(**{**lesson.__dict__, "steps": tuple(built)})
-        raw = lesson.raw_at(number, "start")
-        previous = (raw, lesson.scene_at(number, "start", previous))   # the animation's start is a scene too
-        scene = lesson.scene_at(number, "end", previous)
+        scene = _check_scenes(lesson, step, f"{path}: step {number}")
         check_against(step, scene, lesson, f"{path}: step {number}")
     return lesson
+
+
+def _check_scenes(lesson: Lesson, step: Step, where: str):
+    """Build the step's scene: after its ``set``, then at its animation's start and end, so a
+    refusal says which of them is wrong. Returns the scene at the end."""
+    raw = lesson.raw_at(step.number - 1)
+    if step.set:
+        raw = params.merge(raw, step.set, f"{where}: set")
+    scene = params.build(raw, lesson.scene_source, f"{where}: set")
+    if step.animate:
+        for key, value in (("from", step.animate.start), ("to", step.animate.end)):
+            at = params.merge(raw, params.nest(step.animate.param, value, f"{where}: animate"), f"{where}: animate")
+            scene = params.build(at, lesson.scene_source, f"{where}: animate: {key}")
+    return scene
 
 
 def _scene(top: LessonTable, path: Path) -> tuple[Path | None, dict]:

@@ -168,8 +168,8 @@ def _help() -> str:
     sub = top.add_subparsers(dest="command", parser_class=Parser)
     sub.add_parser("view", help="the interactive viewer (GLFW window)", add_help=False)
     sub.add_parser("snapshot", help="offscreen (EGL) pictures of the viewer frame", add_help=False)
-    sub.add_parser("lesson", help="list the scripted lessons, or play one in the viewer", add_help=False)
     tracer_cli.add_commands(sub)
+    sub.add_parser("lesson", help="list the scripted lessons, or play one in the viewer", add_help=False)
     for name, text in NOT_YET.items():
         sub.add_parser(name, help=f"{text} (not part of this installation yet)", add_help=False)
     return top.format_help()
@@ -194,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _unknown(name: str) -> int:
-    commands = [*VIEWER_COMMANDS, *tracer_cli.COMMANDS, *NOT_YET]
+    commands = ["view", "snapshot", *tracer_cli.COMMANDS, "lesson", *NOT_YET]
     raise UsageError(f"raytree: unknown command '{name}'{did_you_mean(name, commands)}; "
                      f"commands: {', '.join(commands)} (see raytree --help)")
 

@@ -18,14 +18,17 @@ from tracer.table import did_you_mean
 
 
 def lesson(argv: list[str]) -> int:
+    if not argv:
+        raise UsageError("raytree lesson: name a lesson to play; `raytree lesson list` lists them")
     if argv[:1] == ["list"]:
         Parser(prog="raytree lesson list", description="The lessons: NAME  STEPS  TITLE.").parse_args(argv[1:])
         print("\n".join(list_lines()))
         return 0
     from viewer.cli import _size, need_display, run_window  # noqa: PLC0415
 
-    p = Parser(prog="raytree lesson", description="Play a lesson in the viewer (`raytree lesson list` lists them). "
-                                                  "→, Space, PageDown: next; ←, PageUp: previous.")
+    p = Parser(prog="raytree lesson", description="Play a lesson in the viewer; `raytree lesson list` lists them "
+                                                  "(NAME  STEPS  TITLE). →, Space, PageDown: next step; ←, PageUp: "
+                                                  "previous. docs/lessons.md")
     p.add_argument("name", help="a lesson: its name (07-shadows), the name without its number (shadows), "
                                 "its number (7), or a lesson file")
     p.add_argument("--step", type=int, default=1, help="start at step K (default 1)")
