@@ -3,6 +3,8 @@ leaves the state it says, every task is right by its answer and wrong by a near 
 files are refused with file, step, key and choices, and `raytree lesson list` lists them.
 (Offscreen snapshots and a real window: tests/test_lessons_viewer.py.)"""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -336,3 +338,18 @@ def test_raytree_lesson_needs_a_display(monkeypatch, capsys):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert cli.main(["lesson", "01"]) == 2
     assert "no display" in capsys.readouterr().err
+
+
+def test_the_example_of_docs_lessons_md_plays_and_its_tasks_check(tmp_path):
+    text = (Path(__file__).resolve().parents[1] / "docs" / "lessons.md").read_text()
+    example = text.split("## An example", 1)[1].split("```toml\n", 1)[1].split("```", 1)[0]
+    path = tmp_path / "15-my-lesson.toml"
+    path.write_text(example)
+    lesson = load_lesson(path)
+    assert len(lesson.steps) == 3 and lesson.task_count == 3
+    LESSONS[lesson.name] = lesson
+    try:
+        for step in lesson.steps:
+            test_every_task_is_right_by_its_answer_and_wrong_by_a_near_miss(lesson.name, step.number)
+    finally:
+        del LESSONS[lesson.name]
