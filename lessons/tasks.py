@@ -43,7 +43,7 @@ def check_number(task: Task, text: str, model: Model) -> Check:
     if abs(given - value) <= task.tolerance:
         return Check(True, f"right: {task.answer.describe(model.pixel)} is {fmt(value)}")
     side = "too high" if given > value else "too low"
-    return Check(False, f"not yet: {fmt(given)} is {side} (within ±{fmt(task.tolerance)} counts)")
+    return Check(False, f"not yet: {fmt(given)} is {side} (an answer within ±{fmt(task.tolerance)} is right)")
 
 
 def check_choice(task: Task, choice: str | None, model: Model) -> Check:

@@ -22,7 +22,9 @@ from viewer.lines import DASHED, SOLID, LineSet
 from viewer.orbit import project
 from viewer.panels import begin_panel
 
-RIGHT, WRONG, WAITING = imgui.ImVec4(0.35, 0.8, 0.4, 1), imgui.ImVec4(1.0, 0.55, 0.3, 1), imgui.ImVec4(0.6, 0.7, 0.9, 1)
+#: right / not yet / checking, per theme (the light one is for a projector: darker inks)
+VERDICT = {"dark": ((0.35, 0.8, 0.4, 1), (1.0, 0.55, 0.3, 1), (0.6, 0.7, 0.9, 1)),
+           "light": ((0.05, 0.45, 0.1, 1), (0.7, 0.2, 0.0, 1), (0.15, 0.3, 0.6, 1))}
 NEXT_KEYS = (imgui.Key.right_arrow, imgui.Key.space, imgui.Key.page_down)      # presenter clickers send these
 PREVIOUS_KEYS = (imgui.Key.left_arrow, imgui.Key.page_up)
 LESSON_SHARE = 0.56          # of the right-hand column's height, above the controls
@@ -93,13 +95,13 @@ def panel(run, rect, markdown: Markdown) -> None:
         imgui.end()
         return
     imgui.text(f"Step {step.number} of {run.count}")
-    imgui.same_line()
-    imgui.text_disabled(slide_names(step.slides))
+    markdown.plain(slide_names(step.slides), imgui.get_style_color_vec4(imgui.Col_.text_disabled))
     _buttons(run)
     imgui.separator()
     markdown.render(f"## {step.title}\n\n{step.text}")
+    right, wrong, waiting = (imgui.ImVec4(*c) for c in VERDICT[run.state.theme])
     if run.problem:
-        markdown.plain(f"(this step: {run.problem})", WRONG)
+        markdown.plain(f"(this step: {run.problem})", wrong)
     expanded = run.expanded()
     if expanded is not None:
         ray, scene = expanded
@@ -112,28 +114,40 @@ def panel(run, rect, markdown: Markdown) -> None:
     if step.task is not None:
         imgui.separator()
         if run.tasks_on:
-            _task(run, step.task, markdown)
+            _task(run, step.task, markdown, (right, wrong, waiting))
         else:
             imgui.text_disabled("(tasks are off: a demonstration)")
     imgui.end()
 
 
 def _buttons(run) -> None:
+    right = imgui.get_window_pos().x + imgui.get_window_width() - imgui.get_style().window_padding.x
     if imgui.button("< Previous") and run.number > 1:
         run.previous()
-    imgui.same_line()
-    if imgui.button("Skip animation" if run.animating else "Next >"):
+    label = "Skip animation" if run.animating else "Next >"
+    _flow(label, right)
+    if imgui.button(label):
         run.next()
-    imgui.same_line()
+    _flow("Restart step", right)
     if imgui.button("Restart step"):
         run.restart()
-    imgui.same_line()
+    _flow("tasks", right, imgui.get_frame_height())
     changed, on = imgui.checkbox("tasks", run.tasks_on)
     if changed:
         run.set_tasks(on)
 
 
-def _task(run, task, markdown: Markdown) -> None:
+def _flow(label: str, right: float, extra: float = 0.0) -> None:
+    """Put the next widget on the same line if it fits before ``right``, else on the next
+    (larger text or a narrow panel wraps the row of buttons instead of clipping it)."""
+    style = imgui.get_style()
+    width = imgui.calc_text_size(label).x + 2 * style.frame_padding.x + extra
+    if imgui.get_item_rect_max().x + style.item_spacing.x + width <= right:
+        imgui.same_line()
+
+
+def _task(run, task, markdown: Markdown, verdicts) -> None:
+    right, wrong, waiting = verdicts
     markdown.render(f"**Task.** {task.question}")
     if task.kind == "number":
         imgui.set_next_item_width(imgui.get_content_region_avail().x * 0.45)
@@ -156,7 +170,7 @@ def _task(run, task, markdown: Markdown) -> None:
         run.show_answer()
     result = run.result
     if result.message:
-        markdown.plain(result.message, WAITING if result.right is None else RIGHT if result.right else WRONG)
+        markdown.plain(result.message, waiting if result.right is None else right if result.right else wrong)
     if task.hint and result.right is False:
         markdown.plain(f"hint: {task.hint}", imgui.get_style_color_vec4(imgui.Col_.text_disabled))
 
