@@ -1,9 +1,10 @@
 """Scripted lessons that walk through the lecture, one TOML file each (docs/lessons.md).
 
-- ``format.py``: a lesson file → frozen data, every key checked; ``params.py``: scene
-  parameters by path; ``quantities.py`` and ``tasks.py``: the numbers a task asks about,
-  computed from the tracer, and the checks; ``runner.py``: a lesson played on a
-  ``viewer.state.ViewerState`` (GL-free, imgui-free: a step changes state, never draws).
+- ``format.py`` (with ``fields.py``, ``task_format.py``): a lesson file → frozen data, every
+  key checked; ``params.py``: scene parameters by path; ``quantities.py`` and ``tasks.py``:
+  the numbers a task asks about, computed from the tracer, and the checks; ``runner.py``: a
+  lesson played on a ``viewer.state.ViewerState`` (GL-free, imgui-free: a step changes
+  state, never draws). The panel that draws it is ``viewer/lesson_panel.py``.
 """
 
 from __future__ import annotations
