@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from tracer.limits import DOCS, MAX_MAGNITUDE, e, unit
+from tracer.limits import DOCS, INT64_MAX, MAX_MAGNITUDE, e, unit
 
 
 class SceneError(ValueError):
@@ -47,7 +47,7 @@ class Table:
             self.fail(f"must be at least {e(at_least)} ({DOCS}), got {show(raw)}", key)
         return x
 
-    def integer(self, key: str, default: int, *, minimum: int, maximum: int) -> int:
+    def integer(self, key: str, default: int, *, minimum: int, maximum: int = INT64_MAX) -> int:
         if key not in self.data:
             return default
         x = self.data[key]
