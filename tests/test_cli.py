@@ -148,7 +148,7 @@ def test_render_and_inspect_through_the_raytree_command_load_no_gl(tmp_path):
 
 def test_the_tracer_imports_nothing_of_the_viewer_the_lessons_or_gl():
     """Read every import statement under tracer/ (lazy ones inside functions too): no viewer,
-    lessons, GL, window or GUI module; VTK (pyvista) only where a mesh file is read."""
+    lessons, GL, window or GUI module; VTK (pyvista) only where a mesh file is read or a tree exported."""
     forbidden = ("viewer", "lessons", "moderngl", "glfw", "imgui_bundle", "OpenGL")
     found, vtk = [], []
     for path in sorted((ROOT / "tracer").rglob("*.py")):
@@ -162,7 +162,7 @@ def test_the_tracer_imports_nothing_of_the_viewer_the_lessons_or_gl():
                 if top in ("pyvista", "vtk"):
                     vtk.append(str(path.relative_to(ROOT)))
     assert found == []
-    assert vtk == ["tracer/shapes/mesh.py"]
+    assert sorted(set(vtk)) == ["tracer/export.py", "tracer/shapes/mesh.py"]
 
 
 def test_an_unknown_command_names_every_command_and_the_nearest():

@@ -19,7 +19,22 @@ from tracer.raytree import PixelTree, Ray, format_tree, trace_pixel
 from tracer.tracing import RenderResult, render, render_image
 from tracer.scene import Scene
 
+
+def to_pyvista(tree, miss_length: float = 1.0):
+    """The ray tree as a pyvista PolyData of segments (see :mod:`tracer.export`)."""
+    from tracer.export import to_pyvista as convert  # noqa: PLC0415 -- pyvista only when called
+
+    return convert(tree, miss_length)
+
+
+def scene_to_pyvista(scene, plane_size: float | None = None):
+    """The scene's objects as a pyvista MultiBlock of meshes (see :mod:`tracer.export`)."""
+    from tracer.export import scene_to_pyvista as convert  # noqa: PLC0415
+
+    return convert(scene, plane_size)
+
 __all__ = [
     "Camera", "CameraError", "DEFAULT_SCENE", "PixelTree", "Ray", "RenderResult", "Scene",
-    "SceneError", "format_tree", "load_scene", "parse_scene", "render", "render_image", "trace_pixel",
+    "SceneError", "format_tree", "load_scene", "parse_scene", "render", "render_image", "scene_to_pyvista",
+    "to_pyvista", "trace_pixel",
 ]

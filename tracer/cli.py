@@ -60,6 +60,8 @@ def add_commands(sub) -> None:
     i.add_argument("scene", nargs="?", help="scene file (TOML); default: the built-in Whitted scene")
     i.add_argument("--pixel", nargs=2, type=int, metavar=("I", "J"), required=True)
     i.add_argument("--json", action="store_true", help="print the ray-tree JSON instead of text")
+    i.add_argument("--vtp", metavar="OUT.vtp", help="also write the tree's rays as VTK line segments (pyvista, ParaView)")
+    i.add_argument("--vtm", metavar="OUT.vtm", help="also write the tree with the scene's objects as one VTK multiblock")
     _add_overrides(i)
 
 
@@ -128,6 +130,7 @@ def cmd_inspect(args) -> int:
     from tracer.raytree import format_tree, to_json_text, trace_pixel  # noqa: PLC0415
 
     scene, warnings = _scene(args, pixels=1, what="inspect")
+    exports = [(check_output(path, (suffix,)), suffix) for path, suffix in ((args.vtp, ".vtp"), (args.vtm, ".vtm")) if path]
     i, j = args.pixel
     width, height = scene.image.width, scene.image.height
     if not (0 <= i < width and 0 <= j < height):
@@ -141,6 +144,11 @@ def cmd_inspect(args) -> int:
         text = None
     _check_finite(scene, text is not None)
     print(text if args.json else format_tree(tree, scene))
+    for path, suffix in exports:
+        from tracer import export  # noqa: PLC0415 -- pyvista only when a tree is exported
+
+        export.write_vtp(tree, path) if suffix == ".vtp" else export.write_vtm(tree, scene, path)
+        print(f"raytree: wrote {path}", file=sys.stderr)
     return 0
 
 

@@ -42,16 +42,17 @@ def _name_max(folder: Path) -> int:
         return 255
 
 
-def check_output(path: str | Path) -> Path:
+def check_output(path: str | Path, formats: tuple[str, ...] = FORMATS) -> Path:
     """Refuse an output path that cannot be written, before any work is spent on it:
-    a wrong suffix, a name too long, a missing folder, a folder or device in its place,
-    a folder that takes no new file (read-only, /proc)."""
+    a suffix not in ``formats``, a name too long, a missing folder, a folder or device in
+    its place, a folder that takes no new file (read-only, /proc)."""
     path = Path(path)
+    example = f"out{formats[0]}"
     with contextlib.suppress(OSError):
         if path.is_dir():
-            raise OutputError(f"{path}: is a folder; name the image file, e.g. {path / 'image.png'}")
-    if path.suffix.lower() not in FORMATS:
-        raise OutputError(f"{path}: output must end in .png or .npy, got '{path.suffix or path.name}'")
+            raise OutputError(f"{path}: is a folder; name the file, e.g. {path / example}")
+    if path.suffix.lower() not in formats:
+        raise OutputError(f"{path}: output must end in {' or '.join(formats)}, got '{path.suffix or path.name}'")
     folder = path.parent
     try:
         if not folder.is_dir():
@@ -63,7 +64,7 @@ def check_output(path: str | Path) -> Path:
         if path.exists() or path.is_symlink():
             mode = path.stat().st_mode
             if stat.S_ISDIR(mode):
-                raise OutputError(f"{path}: is a folder; name the image file, e.g. {path / 'image.png'}")
+                raise OutputError(f"{path}: is a folder; name the file, e.g. {path / example}")
             if not stat.S_ISREG(mode):
                 raise OutputError(f"{path}: is not a regular file: the image is written as a new file")
             if not os.access(path, os.W_OK):
