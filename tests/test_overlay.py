@@ -101,3 +101,20 @@ def test_ten_thousand_segments_join_into_flat_arrays():
     parts = [LineSet.of(np.zeros((100, 3)), np.ones((100, 3)), (1, 0, 0, 1), "primary") for _ in range(100)]
     joined = LineSet.join(parts)
     assert len(joined) == 10_000 and joined.starts.shape == (10_000, 3) and joined.colors.shape == (10_000, 4)
+
+
+def test_a_ray_that_hits_a_mesh_outlines_the_triangle_it_hit():
+    from conftest import make_scene
+
+    vertices = [[-1, -1, 3], [1, -1, 3], [1, 1, 3], [-1, 1, 3]]
+    faces = [[0, 1, 2], [0, 2, 3]]
+    scene = make_scene({"camera": {"vpn": [0, 0, 1], "window": [-0.3, 0.3, -0.3, 0.3]},
+                        "image": {"width": 5, "height": 5},
+                        "object": [{"shape": "mesh", "vertices": vertices, "faces": faces,
+                                    "transform": {"translate": [0.1, 0, 0]}}]})
+    for pixel in ((0, 4), (4, 0)):
+        tree = tracer.trace_pixel(scene, *pixel)
+        lines = tree_lines(tree, scene, 1.0)
+        outline = lines.select(np.array([k == "hit-triangle" for k in lines.kinds]))
+        corners = np.array(vertices, float)[faces[tree.samples[0].hit.triangle]] + [0.1, 0, 0]
+        assert sorted(map(tuple, outline.starts.round(9))) == sorted(map(tuple, corners)), pixel

@@ -116,7 +116,22 @@ def tree_lines(tree: PixelTree, scene: Scene, extent: float, theme: str = "dark"
                                     NORMAL_COLOUR[theme], "normal", SOLID, 1.5, k))
         if "shadow" in show:
             parts.extend(_shadow_segments(ray, point, scene, colours, width, k))
+        if ray.hit.triangle is not None:
+            parts.append(hit_triangle(ray, scene, colours[ray.kind], k))
     return LineSet.join(parts)
+
+
+def hit_triangle(ray: Ray, scene: Scene, colour, tag: int) -> LineSet:
+    """The outline of the triangle a ray hit on a mesh (or a lone triangle), in world space:
+    which of its thousands of faces the number in the inspector belongs to."""
+    obj = scene.objects[ray.hit.object]
+    shape = obj.shape
+    vertices = np.asarray(shape.vertices, np.float64)
+    corners = vertices[np.asarray(shape.faces)[ray.hit.triangle]] if shape.kind == "mesh" else vertices
+    if obj.transform is not None:
+        m = obj.transform.array
+        corners = corners @ m[:3, :3].T + m[:3, 3]
+    return LineSet.of(corners, np.roll(corners, -1, axis=0), colour, "hit-triangle", SOLID, 2.5, tag)
 
 
 def _on_to_the_window(ray: Ray, end: np.ndarray, scene: Scene, colours, tag: int) -> LineSet:
