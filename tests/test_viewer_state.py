@@ -64,7 +64,7 @@ def test_a_refused_setting_keeps_the_scene_and_names_the_key(state):
     assert not state.set_render(width=0)
     assert state.scene is before and "width" in state.message
     assert not state.edit(lambda s: with_camera(s, vpn=(0.0, 0.0, 0.0)))
-    assert state.scene is before and "zero length" in state.message
+    assert state.scene is before and "vpn must not be the zero vector" in state.message   # the loader's words
 
 
 def test_undo_and_redo_walk_the_edits(state):

@@ -25,11 +25,11 @@ from pathlib import Path
 import numpy as np
 
 import tracer
-from tracer import CameraError, SceneError
+from tracer import SceneError
 from tracer.output import write_image
 from tracer.progressive import ProgressiveRenderer
 from viewer import session
-from viewer.edits import with_camera, with_light, with_material
+from viewer.edits import checked, with_camera, with_light, with_material, with_settings
 from viewer.geometry import scene_extent
 from viewer.history import History
 from viewer.jobs import Primaries, TracedTree, primaries_key
@@ -90,13 +90,24 @@ class ViewerState:
 
     # ---- the scene and its edits --------------------------------------------------------
 
-    def set_scene(self, scene: tracer.Scene, refit: bool = False) -> None:
-        """Show another scene (one undo step); ``refit`` also resets the observer's view."""
+    def set_scene(self, scene: tracer.Scene, refit: bool = False) -> bool:
+        """Show another scene (one undo step), checked as a scene file is (a refused one
+        keeps the scene on show and says why in ``message``); ``refit`` also resets the
+        observer's view. Returns whether it was taken."""
+        try:
+            checked(scene)
+        except ValueError as error:
+            self.message = str(error)
+            return False
+        self.message = ""
         self._take(scene, remember=True, refit=refit)
+        return True
 
     def edit(self, make, gesture: str | None = None) -> bool:
-        """Apply ``make(scene) -> scene``. A refused edit (CameraError, SceneError,
-        ValueError) keeps the last valid scene and leaves its reason in ``message``.
+        """Apply ``make(scene) -> scene`` (the functions of :mod:`viewer.edits`, which check
+        the edited scene as the loader checks a file). A refused edit (SceneError,
+        CameraError or another ValueError) keeps the last valid scene and leaves the
+        loader's reason in ``message``.
 
         Edits with the same ``gesture`` (a slider's name) less than
         ``viewer.history.MERGE_SECONDS`` apart are one undo step: a dragged slider.
@@ -104,7 +115,7 @@ class ViewerState:
         """
         try:
             scene = make(self.scene)
-        except (CameraError, SceneError, ValueError) as error:
+        except ValueError as error:              # SceneError and CameraError are ValueErrors
             self.message = str(error)
             return False
         self.message = ""
@@ -125,7 +136,7 @@ class ViewerState:
 
     def set_render(self, gesture: str | None = None, **changes) -> bool:
         """``width``, ``height``, ``max_depth``, ``min_contribution``, ``samples_per_pixel``, ``sampler``..."""
-        return self.edit(lambda s: s.with_settings(**changes), gesture)
+        return self.edit(lambda s: with_settings(s, **changes), gesture)
 
     @property
     def can_undo(self) -> bool:
@@ -136,17 +147,22 @@ class ViewerState:
         return bool(self.history.redo_stack)
 
     def undo(self) -> None:
+        """Back one edit; a refusal's message goes (the fields show the scene again)."""
         scene = self.history.undo(self.scene)
         if scene is not None:
+            self.message = ""
             self._take(scene, remember=False)
 
     def redo(self) -> None:
         scene = self.history.redo(self.scene)
         if scene is not None:
+            self.message = ""
             self._take(scene, remember=False)
 
     def reset_all(self) -> None:
-        """Back to the scene as opened, the view reset, nothing selected (one undo step)."""
+        """Back to the scene as opened, the view reset, nothing selected, no message
+        (one undo step)."""
+        self.message = ""
         self._take(self.initial_scene, remember=True, refit=True)
         self.select_pixel(None)
 
