@@ -109,3 +109,131 @@ def test_the_loader_s_size_and_work_limits_apply_to_edits(state):
     else:
         pytest.xfail("this tracer's loader has no image-size limit yet (issue 11 adds them); "
                      "the viewer refuses what the loader refuses")
+
+
+# ---- sessions: data with a schema ----------------------------------------------------------
+
+def write_session(tmp_path, body, name="s.json"):
+    import json
+    path = tmp_path / name
+    path.write_text(json.dumps(body))
+    return path
+
+
+def test_a_session_without_a_scene_keeps_the_scene_on_show(state, tmp_path):
+    """{"raytree_session": 1} closed the window with KeyError: 'scene'."""
+    before = state.scene
+    path = write_session(tmp_path, {"raytree_session": 1})
+    assert state.open_path(path)
+    assert state.scene is before and state.message == "" and "no scene in it" in state.status
+    assert state.pixel is None and state.theme == "dark"
+
+
+def test_a_session_s_pixel_outside_its_image_is_refused_naming_file_and_key(state, tmp_path, whitted):
+    """"pixel": [1000, 1000] for a 320x240 image closed the window (ValueError from _retrace)."""
+    path = write_session(tmp_path, {"raytree_session": 1, "scene": scene_to_dict(whitted), "pixel": [1000, 1000]})
+    before = state.scene
+    assert not state.open_path(path)
+    assert state.scene is before and state.pixel is None
+    assert state.message == (f"{path}: session: pixel [1000, 1000] is outside the 320x240 image "
+                             "(columns 0..319, rows 0..239)")
+
+
+def test_the_frame_s_open_reads_off_the_frame_and_refuses_alike(state, tmp_path, whitted):
+    path = write_session(tmp_path, {"raytree_session": 1, "scene": scene_to_dict(whitted), "pixel": [1000, 1000]})
+    state.ask_open(path)
+    assert state.busy and "opening" in state.status
+    assert state.wait_idle(30)
+    assert "pixel [1000, 1000] is outside the 320x240 image" in state.message and state.scene.image.width == 64
+
+
+def test_a_session_brings_back_what_is_shown_and_the_layout(state, whitted, tmp_path):
+    state.select_pixel((7, 9))
+    state.set_visible("shadow", False)
+    state.set_min_weight(0.05)
+    state.set_line_mode("row")
+    state.set_theme("light")
+    state.larger_text()
+    state.zoom_view(3)
+    path = state.save_session(tmp_path / "s.json")
+    other = ViewerState(whitted)
+    try:
+        assert other.open_path(path)
+        assert other.pixel == (7, 9) and other.visible == state.visible and other.min_weight == 0.05
+        assert other.line_mode == "row" and other.theme == "light" and other.font_scale == pytest.approx(1.15)
+        assert other.orbit.distance == pytest.approx(state.orbit.distance)
+    finally:
+        other.close()
+
+
+def test_an_old_session_with_only_yaw_and_pitch_opens(state, tmp_path, whitted):
+    path = write_session(tmp_path, {"raytree_session": 1, "scene": scene_to_dict(whitted), "pixel": [5, 6],
+                                    "view": {"yaw": 30, "pitch": 10}})
+    assert state.open_path(path)
+    assert (state.orbit.yaw, state.orbit.pitch) == (30.0, 10.0) and state.pixel == (5, 6)
+
+
+def test_a_session_may_name_its_scene_file_only(state, tmp_path):
+    path = write_session(tmp_path, {"raytree_session": 1, "scene_file": str(tracer.DEFAULT_SCENE)})
+    assert state.open_path(path)
+    assert state.scene.image.width == 320 and state.scene.source == tracer.DEFAULT_SCENE
+
+
+SESSION_REFUSALS = [   # (the session's keys besides the version, what the message must say)
+    ({"pixel": "middle"}, "session: pixel must be [i, j], two whole numbers, or null, got 'middle'"),
+    ({"pixle": [1, 2]}, "session: unknown key 'pixle' (did you mean 'pixel'?)"),
+    ({"layout": {"theme": "neon"}}, "layout: theme must be one of dark, light, got 'neon'"),
+    ({"layout": {"text_size": 40}}, "layout: text_size must be <= 3.0, got 40"),
+    ({"view": {"target": [0, 0, 0], "distance": -1}}, "view: distance must be > 0, got -1"),
+    ({"view": {"yaw": float("nan")}}, "view: yaw must be a finite number, got nan"),
+    ({"view": {"pitch": 120}}, "view: pitch must be between -90 and 90 degrees, got 120"),
+    ({"visible": ["primary", "sparkles"]}, "session: visible must name ray kinds among primary"),
+    ({"min_weight": -1}, "session: min_weight must be >= 0, got -1"),
+    ({"line_mode": "diagonal"}, "session: line_mode must be one of pixel, row, column, got 'diagonal'"),
+    ({"scene": {"camera": {"vrp": [0, 0, float("nan")]}}}, "s.json: scene: [camera]: vrp must be a finite number, got nan"),
+    ({"scene": []}, "session: scene must be a table {...} or null, got []"),
+    ({"scene_file": "no-such.toml"}, "no-such.toml: no such scene file"),
+    ({"view": [1, 2]}, "session: view must be a table {...} or null, got [1, 2]"),
+]
+
+
+@pytest.mark.parametrize("keys, says", SESSION_REFUSALS, ids=[s for _, s in SESSION_REFUSALS])
+def test_a_wrong_session_is_refused_with_a_message_naming_the_key(state, tmp_path, keys, says):
+    before, theme = state.scene, state.theme
+    assert not state.open_path(write_session(tmp_path, {"raytree_session": 1, **keys}))
+    assert says in state.message and str(tmp_path) in state.message, state.message
+    assert state.scene is before and state.theme == theme
+
+
+@pytest.mark.parametrize("text, says", [("{not json", "not a raytree session"), ("[]", "not a raytree session"),
+                                        ('{"raytree_session": 2}', "is version 2; this viewer reads version 1"),
+                                        ("[" * 100_000, "not a raytree session")])
+def test_what_is_not_a_session_is_refused(state, tmp_path, text, says):
+    path = tmp_path / "s.json"
+    path.write_text(text)
+    assert not state.open_path(path) and says in state.message
+
+
+def test_random_sessions_never_raise_and_never_leave_a_broken_state(state, tmp_path, whitted):
+    """Seeded: sessions with keys set to values of every JSON type; each is taken or
+    refused with a message, and the state stays finite and consistent."""
+    rng = np.random.default_rng(13)
+    values = [None, True, 0, -1, 1000, 2.5, float("nan"), float("inf"), "", "light", [], [1], [1, 2], [0.5, 0.5],
+              [1, 2, 3], ["primary"], {}, {"theme": "light"}, {"yaw": 1e308}, {"target": [1e308, 0, 0], "distance": 1e308}]
+    keys = ["scene_file", "pixel", "view", "visible", "min_weight", "line_mode", "layout", "lesson", "step", "scene"]
+    taken = 0
+    for k in range(150):
+        body = {"raytree_session": 1, "scene": scene_to_dict(whitted)}
+        for key in rng.choice(keys, size=rng.integers(1, 4), replace=False):
+            body[str(key)] = values[rng.integers(len(values))]
+        try:
+            import json
+            path = tmp_path / f"r{k}.json"
+            path.write_text(json.dumps(body))
+        except ValueError:
+            continue
+        taken += state.open_path(path)
+        assert state.orbit.finite() and np.isfinite(state.orbit.view_matrix()).all()
+        w, h = state.scene.image.width, state.scene.image.height
+        assert state.pixel is None or (0 <= state.pixel[0] < w and 0 <= state.pixel[1] < h)
+    assert 0 < taken < 150

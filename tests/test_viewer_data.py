@@ -46,9 +46,9 @@ def test_a_session_round_trips_scene_and_pixel(tmp_path, whitted):
     edited = whitted.with_settings(width=64, height=48, max_depth=3)
     path = save_session(tmp_path / "s.json", edited, pixel=(5, 6), view={"yaw": 30})
     back = load_session(path)
-    assert back["pixel"] == (5, 6) and back["view"] == {"yaw": 30}
-    assert scene_to_dict(back["scene"]) == scene_to_dict(edited)
-    np.testing.assert_array_equal(tracer.render(back["scene"]).image, tracer.render(edited).image)
+    assert back.pixel == (5, 6) and back.view == {"yaw": 30}
+    assert scene_to_dict(back.scene) == scene_to_dict(edited)
+    np.testing.assert_array_equal(tracer.render(back.scene).image, tracer.render(edited).image)
 
 
 def test_a_broken_session_is_refused_clearly(tmp_path):

@@ -22,6 +22,9 @@ import numpy as np
 from tracer.camera import Camera
 
 PITCH_LIMIT = 89.0           # degrees: keep the orbit away from the up axis, where look_at fails
+# Bounded navigation, in radii of the scene's bounding sphere: from this far out the scene
+# still fills a seventh of the pane; the target (looked at) stays this near its centre.
+FAR_LIMIT, NEAR_LIMIT, PAN_LIMIT = 20.0, 1e-3, 2.0
 
 
 def _unit(v) -> np.ndarray:
@@ -190,6 +193,23 @@ class OrbitCamera:
         half = min(half, math.atan(math.tan(half) * aspect))   # the narrower of the two fovs
         self.target = np.asarray(center, np.float64).copy()
         self.distance = 1.05 * float(radius) / math.sin(half)
+
+    def finite(self) -> bool:
+        return bool(np.isfinite(self.target).all() and np.isfinite([self.distance, self.yaw, self.pitch]).all())
+
+    def keep_near(self, center, radius: float) -> bool:
+        """Bounded navigation: the distance kept within [NEAR_LIMIT, FAR_LIMIT]·radius and
+        the target within PAN_LIMIT·radius of ``center``, so the scene stays in view.
+        False where the camera is not finite (only a reset brings it back)."""
+        if not self.finite() or not (np.isfinite(center).all() and 0.0 < radius < math.inf):
+            return self.finite()
+        center = np.asarray(center, np.float64)
+        self.distance = float(np.clip(self.distance, NEAR_LIMIT * radius, FAR_LIMIT * radius))
+        offset = self.target - center
+        far = float(np.linalg.norm(offset))
+        if far > PAN_LIMIT * radius:
+            self.target = center + offset * (PAN_LIMIT * radius / far)
+        return True
 
     def look_from(self, eye, target, up, fov_deg: float) -> None:
         """Stand exactly at ``eye`` looking at ``target`` with ``up`` (yaw and pitch solved

@@ -20,35 +20,34 @@ light markers), ``lines_revision`` (the ray segments); the image by
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
 
 import tracer
-from tracer import SceneError
-from tracer.output import write_image
 from tracer.progressive import ProgressiveRenderer
 from viewer import session
+from viewer.files import FileJobs, Opened, Refused, Saved, try_read_path, write_png, write_traced_image
 from viewer.edits import checked, with_camera, with_light, with_material, with_settings
 from viewer.geometry import scene_extent
 from viewer.history import History
 from viewer.jobs import Primaries, TracedTree, primaries_key
 from viewer.lines import SOLID, LineSet
+from viewer.options import FONT_SCALES, KINDS, LINE_MODES, THEMES
 from viewer.orbit import OrbitCamera, view_from_eye
+from viewer.session import Session
 from viewer.overlay import tree_lines
 from viewer.picking import step_pixel
 from viewer.style import RAY_COLOURS
 from viewer.requests import RayRequests
 from viewer.watch import FileWatch
 
-KINDS = ("primary", "reflected", "transmitted", "shadow", "normal")   # what the 3D pane can show
-LINE_MODES = ("pixel", "row", "column")      # whose primary rays are drawn: the pixel's, its row's, column's
-THEMES = ("dark", "light")                   # light: for a projector
-FONT_SCALES = (0.6, 3.0)
 TEXT_STEP = 1.15                             # Ctrl+= / Ctrl+- scale the text by this
 # The observer starts behind and to the left of the lecture's eye, above it (slide 1's view).
 DEFAULT_YAW, DEFAULT_PITCH = 215.0, 22.0
 SESSION_FILE = Path("raytree-session.json")
+STATUS_SECONDS = 6.0                         # the menu bar's "saved ..." goes after this long
 
 
 def _choice(what: str, value, choices) -> None:
@@ -79,12 +78,13 @@ class ViewerState:
         self.dialog_path = str(scene.source) if scene.source else ""
         self.frame_shot: Path | None = None      # a frame PNG asked for; the window loop saves it
         self.message = ""                        # why the last change was not taken
-        self.status = ""                         # what the last file operation did
+        self._status = ("", 0.0)                 # what the last file operation did, and when
         self.geometry_revision = self.frame_revision = self.lines_revision = 0
-        self.center, self.radius = np.zeros(3), None   # the scene's bounding sphere, set by _take
+        self.center, self.radius = np.zeros(3), 1.0    # the scene's bounding sphere, set by _take
         self.progressive = ProgressiveRenderer()
         self.orbit = OrbitCamera((0, 0, 0), 10, DEFAULT_YAW, DEFAULT_PITCH)
         self._requests = RayRequests()
+        self._files = FileJobs()
         self._watch = FileWatch()
         self._take(scene, remember=False, refit=True)
 
@@ -181,11 +181,15 @@ class ViewerState:
         if frame:
             self.frame_revision += 1
             radius = self.radius
-            self.center, self.radius = scene_extent(scene)       # bounding builds the meshes: only now
-            if radius is not None and radius != self.radius and self.traced is not None:
+            center, extent = scene_extent(scene)
+            if np.isfinite(center).all() and np.isfinite(extent):   # else: too large to bound in floats
+                self.center, self.radius = center, extent
+            if radius != self.radius and self.traced is not None:
                 self.lines_revision += 1                         # sky rays are drawn radius long
-        if refit:
+        if refit or previous is None:
             self.reset_view()
+        else:
+            self._keep_view()                    # an undo can shrink the scene: keep it in view
         if self.pixel is not None:
             w, h = scene.image.width, scene.image.height
             self.pixel = (min(self.pixel[0], w - 1), min(self.pixel[1], h - 1))
@@ -325,25 +329,39 @@ class ViewerState:
     # ---- the observer's camera (the 3D pane) --------------------------------------------
 
     def reset_view(self) -> None:
-        """The starting view: from behind the eye and above, framing the objects, the eye and
-        the window (the lights may lie outside: their markers and shadow rays lead to them)."""
+        """The starting view (R): from behind the eye and above, framing the objects, the
+        eye and the window (the lights may lie outside: their markers and shadow rays lead
+        to them)."""
         center, radius = scene_extent(self.scene, lights=False)
+        if not (np.isfinite(center).all() and np.isfinite(radius)):
+            center, radius = self.center, self.radius            # too large to bound in floats
         self.orbit = OrbitCamera(center, 1.0, DEFAULT_YAW, DEFAULT_PITCH, up=(0.0, 1.0, 0.0))
         self.orbit.fit(center, 0.8 * radius)
 
     def view_from_eye(self) -> None:
         """Put the observer at the lecture's eye, looking through the window's centre."""
         self.orbit = view_from_eye(self.scene.camera)
+        self._keep_view()
 
     def rotate_view(self, dx: float, dy: float) -> None:
         """Orbit as a mouse drag by (dx, dy) pixels would."""
         self.orbit.rotate(dx, dy)
+        self._keep_view()
 
     def pan_view(self, dx: float, dy: float, pane_height: float) -> None:
         self.orbit.pan(dx, dy, pane_height)
+        self._keep_view()
 
     def zoom_view(self, steps: float) -> None:
+        """Scroll ``steps`` notches in (> 0) or out, within the bounds that keep the scene in view."""
         self.orbit.zoom(steps)
+        self._keep_view()
+
+    def _keep_view(self) -> None:
+        """Bounded navigation (viewer.orbit.OrbitCamera.keep_near); a camera gone
+        non-finite is reset."""
+        if not self.orbit.keep_near(self.center, self.radius):
+            self.reset_view()
 
     # ---- background work ----------------------------------------------------------------
 
@@ -376,13 +394,15 @@ class ViewerState:
         return self._requests.dropped
 
     def poll(self) -> None:
-        """Take what the background finished (trees, rays) and reload a changed scene file;
-        the frame calls this first."""
+        """Take what the background finished (trees, rays, files opened or saved) and look
+        at the scene file; the frame calls this first, and it never waits."""
         self._apply_results()
-        if self._watch.due():
-            self.reload_if_changed()
+        if self._watch.due() and self._watch.changed():
+            self.ask_open(self._watch.path)          # read on the file worker: a big scene too
 
     def _apply_results(self) -> None:
+        for result in self._files.take():
+            self._apply_file(result)
         for result in self._requests.take():
             if result.error is not None:
                 self.message = f"tracing failed: {result.error}"
@@ -396,94 +416,155 @@ class ViewerState:
                 self.primaries = result.value
                 self.lines_revision += 1
 
+    @property
+    def busy(self) -> bool:
+        """Something asked for is still on its way: a tree, rays, a file."""
+        return self.tracing or self._files.pending
+
     def wait_idle(self, timeout: float | None = None) -> bool:
-        """Block until the trees and rays asked for have arrived and are applied (for
-        scripts, tests and snapshots); False if ``timeout`` seconds ran out first."""
-        done = self._requests.wait_idle(timeout)
-        self._apply_results()
-        return done and not self.tracing
+        """Block until the trees, rays and files asked for have arrived and are applied
+        (for scripts, tests and snapshots); False if ``timeout`` seconds ran out first."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            left = None if deadline is None else max(0.0, deadline - time.monotonic())
+            done = self._files.wait_idle(left) and self._requests.wait_idle(left)
+            self._apply_results()                    # an opened session asks for its pixel's tree
+            if not self.busy or not done:
+                return done and not self.busy
 
     def wait_image(self, timeout: float | None = None) -> bool:
         """Block until the image is fully traced; False if ``timeout`` ran out first."""
         return self.progressive.wait(timeout)
 
     def close(self) -> None:
-        """Stop both background threads; safe to call twice."""
+        """Stop the background threads; safe to call twice."""
+        self._files.close()
         self._requests.close()
         self.progressive.close()
 
     # ---- files: the scene file, sessions, pictures --------------------------------------
+    # Each has a script's way, done at once (open_path, save_session ...), and the frame's,
+    # done on the file worker and applied by a later poll (ask_open, ask_save_session ...).
+
+    @property
+    def status(self) -> str:
+        """What the last file operation did, for STATUS_SECONDS (then it goes)."""
+        text, since = self._status
+        return text if time.monotonic() - since < STATUS_SECONDS else ""
+
+    @status.setter
+    def status(self, text: str) -> None:
+        self._status = (text, time.monotonic())
 
     def reload_if_changed(self) -> None:
-        """Reload the scene file if it changed on disk (a broken file keeps the scene and says why)."""
+        """Reload the scene file now if it changed on disk (a broken file keeps the scene and says why)."""
         if self._watch.changed():
             self.open_scene(self._watch.path)
 
-    def open_path(self, path) -> None:
-        """Open a scene file (.toml) or a session (.json)."""
-        path = Path(path).expanduser()
-        if path.suffix.lower() == ".json":
-            self.open_session(path)
-        else:
-            self.open_scene(path)
+    def open_path(self, path) -> bool:
+        """Open a scene file (.toml) or a session (.json) now; False (and why, in
+        ``message``) if it was refused: the state on show stays."""
+        return self._apply_opened(try_read_path(path, self.scene))
 
-    def open_scene(self, path) -> None:
+    def open_scene(self, path) -> bool:
         """Open a scene file: it becomes what "Reset all" returns to."""
-        path = Path(path)
-        try:
-            scene = tracer.load_scene(path)
-        except SceneError as error:
-            self.message = str(error)
-            self._watch.watch(path)                  # saving the file fixed loads it
-            return
-        self.initial_scene = scene
-        self._take(scene, remember=True, refit=True)
-        self._watch.watch(path)                      # from this version of the file on
-        self.message, self.status = "", f"opened {path}"
+        return self.open_path(path)
+
+    def open_session(self, path=SESSION_FILE) -> bool:
+        """Open a session: its scene (one undo step), pixel, view, what is shown, the theme."""
+        return self.open_path(path)
+
+    def ask_open(self, path) -> None:
+        """The frame's open: read on the file worker; a later :meth:`poll` shows it."""
+        path, current = Path(path).expanduser(), self.scene
+        self.status = f"opening {path}..."
+        self._files.open(lambda: try_read_path(path, current))
 
     def reload(self) -> None:
         if self.scene.source is not None:
-            self.open_scene(self.scene.source)
+            self.ask_open(self.scene.source)
 
-    def save_session(self, path=SESSION_FILE) -> Path:
-        """The scene as edited, the selected pixel and the view, as JSON (viewer.session)."""
+    def _apply_file(self, result) -> None:
+        if result.error is not None:                 # a save that failed (a full disk, no such folder)
+            self.message, self.status = f"not saved: {result.error}", ""
+        elif isinstance(result.value, Saved):
+            self.status = f"saved {result.value.path.resolve()}"
+        else:
+            self._apply_opened(result.value)
+
+    def _apply_opened(self, opened: Opened | Refused) -> bool:
+        path = opened.path
+        if isinstance(opened, Refused):
+            self.message, self.status = str(opened.error), ""
+            if path.suffix.lower() != ".json":
+                self._watch.watch(path)              # saving the file fixed loads it
+            return False
+        if opened.scene is not None:
+            self.initial_scene = opened.scene
+            self._take(opened.scene, remember=True, refit=True)
+            self._watch.watch(path)                  # from this version of the file on
+        else:
+            self._apply_session(opened.session)
+        note = "; ".join(opened.session.notes) if opened.session is not None else ""
+        self.message, self.status = "", f"opened {path}" + (f" ({note})" if note else "")
+        return True
+
+    def _apply_session(self, s: Session) -> None:
+        if s.scene is not self.scene:
+            self._take(s.scene, remember=True, refit=True)
+        else:
+            self.reset_view()
+        self.select_pixel(s.pixel)
+        view = s.view
+        if "yaw" in view and "pitch" in view:      # sessions before "target" saved the angles only
+            self.orbit.yaw, self.orbit.pitch = view["yaw"], view["pitch"]
+        if "target" in view:
+            self.orbit.target, self.orbit.distance = np.array(view["target"], np.float64), view["distance"]
+        self._keep_view()
+        for kind in KINDS:
+            self.set_visible(kind, kind in s.visible)
+        self.set_min_weight(s.min_weight)
+        self.set_line_mode(s.line_mode)
+        self.set_theme(s.theme)
+        self.font_scale = s.text_size
+
+    def _session_fields(self) -> dict:
         view = {"yaw": self.orbit.yaw, "pitch": self.orbit.pitch,
                 "target": [float(x) for x in self.orbit.target], "distance": self.orbit.distance}
-        path = session.save_session(path, self.scene, self.pixel, view)
+        return {"scene": self.scene, "pixel": self.pixel, "view": view, "visible": tuple(self.visible),
+                "min_weight": self.min_weight, "line_mode": self.line_mode, "theme": self.theme,
+                "text_size": self.font_scale}
+
+    def save_session(self, path=SESSION_FILE) -> Path:
+        """Save the session now (viewer.session): the scene as edited, the pixel, the view,
+        what is shown, the theme and text size."""
+        path = session.save_session(path, **self._session_fields())
         self.status = f"saved {path.resolve()}"
         return path
 
-    def open_session(self, path=SESSION_FILE) -> None:
-        """Open a session: its scene (one undo step), its pixel and its view."""
-        try:
-            opened = session.load_session(path)
-            scene, pixel = opened["scene"], opened["pixel"]
-            if pixel is not None and not (0 <= pixel[0] < scene.image.width and 0 <= pixel[1] < scene.image.height):
-                raise ValueError(f"{path}: pixel {list(pixel)} is outside the "
-                                 f"{scene.image.width}x{scene.image.height} image")
-        except (ValueError, SceneError) as error:
-            self.message = str(error)
-            return
-        self._take(scene, remember=True, refit=True)
-        self.select_pixel(pixel)
-        view = opened["view"]
-        if "yaw" in view and "pitch" in view:      # sessions before "target" saved the angles only
-            self.orbit.yaw, self.orbit.pitch = float(view["yaw"]), float(view["pitch"])
-        if "target" in view and "distance" in view:
-            self.orbit.target, self.orbit.distance = np.array(view["target"], np.float64), float(view["distance"])
-        self.message, self.status = "", f"opened {path}"
+    def ask_save_session(self, path=SESSION_FILE) -> None:
+        """The frame's save (Ctrl+S): written on the file worker."""
+        fields = self._session_fields()
+        self._files.save(path, lambda: Saved(session.save_session(path, **fields)))
 
     def save_image(self, path) -> None:
-        """The image as traced so far, as PNG."""
-        write_image(path, self.progressive.image, self.scene.render.gamma)
-        self.status = f"saved {path}"
+        """The image as traced so far, as PNG, now."""
+        self.status = f"saved {write_traced_image(path, self.progressive.image, self.scene.render.gamma).path}"
+
+    def ask_save_image(self, path) -> None:
+        image, gamma = self.progressive.image, self.scene.render.gamma    # the image is never changed once handed out
+        self._files.save(path, lambda: write_traced_image(path, image, gamma))
 
     def ask_frame_shot(self, path) -> None:
-        """Ask the window loop to save the next frame as PNG (it reads the framebuffer)."""
+        """Ask for the next frame drawn with no menu open, as PNG: the window loop reads its
+        framebuffer and hands it to :meth:`save_frame`."""
         self.frame_shot = Path(path)
 
-    def frame_shot_saved(self) -> None:
-        self.status, self.frame_shot = f"saved {self.frame_shot.resolve()}", None
+    def save_frame(self, rgb: np.ndarray) -> None:
+        """Write the frame asked for (an (H, W, 3) uint8 array read by the window loop)."""
+        path, self.frame_shot = self.frame_shot, None
+        if path is not None:
+            self._files.save(path, lambda: write_png(path, rgb))
 
     def show_open_dialog(self, on: bool = True) -> None:
         self.open_dialog = on
