@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tracer import PixelTree, Ray, Scene, trace_pixel
-from viewer.overlay import numbered
+from viewer.overlay import TreeSegments, numbered, tree_segments
 
 #: At most this many primary rays are drawn for a row or a column (every k-th pixel).
 MAX_PRIMARIES = 64
@@ -21,11 +21,13 @@ MAX_PRIMARIES = 64
 
 @dataclass(frozen=True)
 class TracedTree:
-    """A pixel's ray tree, its rays numbered in tree order, and the scene it was traced in."""
+    """A pixel's ray tree, its rays numbered in tree order, the scene it was traced in,
+    and its segments for the 3D pane (sky rays ``segments.extent`` long)."""
 
     scene: Scene
     tree: PixelTree
     rays: list[Ray]
+    segments: TreeSegments
 
 
 @dataclass(frozen=True)
@@ -39,9 +41,11 @@ class Primaries:
     ends: np.ndarray
 
 
-def trace_tree(scene: Scene, pixel: tuple[int, int]) -> TracedTree:
+def trace_tree(scene: Scene, pixel: tuple[int, int], extent: float) -> TracedTree:
+    """The tree (at most ``tracer.tracing.MAX_RECORDED_RAYS`` rays recorded) and its
+    segments: a deep glass tree has thousands, too many to build on a frame."""
     tree = trace_pixel(scene, *pixel)
-    return TracedTree(scene, tree, numbered(tree))
+    return TracedTree(scene, tree, numbered(tree), tree_segments(tree, scene, extent))
 
 
 def primaries_key(pixel: tuple[int, int], mode: str) -> tuple:

@@ -92,34 +92,100 @@ def tree_lines(tree: PixelTree, scene: Scene, extent: float, theme: str = "dark"
     Tags are ray indices of :func:`numbered`; shadow segments carry the index of the ray
     at whose hit they start. Rays lighter than ``min_weight`` are pruned with their subtree.
     """
-    colours = RAY_COLOURS[theme]
-    parts = []
-    pruned: set[int] = set()
+    return tree_segments(tree, scene, extent).lines(theme, show, min_weight, highlight)
+
+
+#: The kinds of a tree's segments, and which of the inspector's toggles shows each.
+SEGMENT_KINDS = ("primary", "primary-to-window", "reflected", "transmitted", "normal", "shadow", "shadow-blocked")
+_TOGGLE = ("primary", "primary", "reflected", "transmitted", "normal", "shadow", "shadow")
+
+
+@dataclass
+class TreeSegments:
+    """Every segment of a tree before the choices of what to show (built once per tree,
+    on the worker): what :meth:`lines` selects, colours and widens, vectorised, each
+    time a kind is hidden, the pruning weight moves or a ray is highlighted."""
+
+    starts: np.ndarray           # (N, 3)
+    ends: np.ndarray             # (N, 3)
+    codes: np.ndarray            # (N,) index into SEGMENT_KINDS
+    tags: np.ndarray             # (N,) the ray's index in numbered(tree)
+    weight: np.ndarray           # (N,) the lightest ray on the way from the root: pruned below min_weight
+    extent: float
+
+    def lines(self, theme: str = "dark", show: frozenset = frozenset(), min_weight: float = 0.0,
+              highlight: int | None = None) -> LineSet:
+        shown_kinds = np.array([toggle in show for toggle in _TOGGLE])
+        idx = np.flatnonzero(shown_kinds[self.codes] & (self.weight >= min_weight))
+        codes, tags = self.codes[idx], self.tags[idx]
+        colors, dash, width = _styles(theme)
+        width = width[codes]
+        if highlight is not None:
+            width[(tags == highlight) & (width == 2.0)] = 4.0      # the ray and its shadow rays
+        return LineSet(self.starts[idx], self.ends[idx], colors[codes], dash[codes], width,
+                       [SEGMENT_KINDS[c] for c in codes.tolist()], tags.tolist())
+
+
+def _styles(theme: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per segment kind: RGBA, dash and width (2 is widened to 4 for the highlighted ray)."""
+    c = RAY_COLOURS[theme]
+    styles = [(c["primary"], RAY_DASH["primary"], 2.0), ((*c["primary"][:3], 0.6), DOTTED, 1.0),
+              (c["reflected"], RAY_DASH["reflected"], 2.0), (c["transmitted"], RAY_DASH["transmitted"], 2.0),
+              (NORMAL_COLOUR[theme], SOLID, 1.5), (c["shadow"], RAY_DASH["shadow"], 2.0),
+              (c["blocked"], RAY_DASH["blocked"], 2.0)]
+    return (np.array([s[0] for s in styles], np.float64), np.array([s[1] for s in styles], np.int32),
+            np.array([s[2] for s in styles], np.float64))
+
+
+def tree_segments(tree: PixelTree, scene: Scene, extent: float) -> TreeSegments:
+    """All segments of the tree: each ray to its hit (or ``extent`` along it, to the
+    sky), a primary ray on to its pixel on the window, the normal at each hit, and the
+    shadow rays to the lights (dark past their blocker)."""
+    starts, ends, codes, tags, weights = [], [], [], [], []
+    code = {kind: k for k, kind in enumerate(SEGMENT_KINDS)}
+
+    def add(a, b, kind, tag, weight):
+        starts.append(a)
+        ends.append(b)
+        codes.append(code[kind])
+        tags.append(tag)
+        weights.append(weight)
+
+    lights = [np.asarray(light.position, np.float64) for light in scene.lights]
     rays = numbered(tree)
     index = {id(ray): k for k, ray in enumerate(rays)}
+    lightest = {}                                          # ray index -> the lightest weight on its path
     for k, ray in enumerate(rays):
-        if ray.weight < min_weight:
-            pruned.update(index[id(r)] for r in ray.walk())
-        if k in pruned:
-            continue
-        width = 4.0 if k == highlight else 2.0
-        end = np.array(ray.hit.point) if ray.hit else np.array(ray.origin) + extent * np.array(ray.direction)
-        if ray.kind in show:
-            parts.append(LineSet.of(ray.origin, end, colours[ray.kind], ray.kind, RAY_DASH[ray.kind], width, k))
-            if ray.kind == "primary":
-                parts.append(_on_to_the_window(ray, end, scene, colours, k))
+        w = min(lightest.get(k, np.inf), ray.weight)
+        for child in ray.children:
+            lightest[index[id(child)]] = w
+        origin = np.asarray(ray.origin, np.float64)
+        end = np.asarray(ray.hit.point, np.float64) if ray.hit else origin + extent * np.asarray(ray.direction)
+        add(origin, end, ray.kind, k, w)
+        if ray.kind == "primary":
+            on = _on_to_the_window(ray, end, scene)
+            if on is not None:
+                add(end, on, "primary-to-window", k, w)
         if ray.hit is None:
             continue
-        point = np.array(ray.hit.point)
-        if "normal" in show:
-            parts.append(LineSet.of(point, point + 0.08 * extent * np.array(ray.hit.normal),
-                                    NORMAL_COLOUR[theme], "normal", SOLID, 1.5, k))
-        if "shadow" in show:
-            parts.extend(_shadow_segments(ray, point, scene, colours, width, k))
-    return LineSet.join(parts)
+        point = end
+        add(point, point + 0.08 * extent * np.asarray(ray.hit.normal), "normal", k, w)
+        for s in ray.shadow:
+            light = lights[s.light]
+            if s.blocked_t is None:
+                add(point, light, "shadow", k, w)
+                continue
+            # Past its blocker the shadow ray is drawn dark: that light reaches P only by S.
+            blocker = point + s.blocked_t * np.asarray(s.direction)
+            add(point, blocker, "shadow", k, w)
+            add(blocker, light, "shadow-blocked", k, w)
+    n = len(starts)
+    return TreeSegments(np.array(starts, np.float64).reshape(n, 3), np.array(ends, np.float64).reshape(n, 3),
+                        np.array(codes, np.int64), np.array(tags, np.int64), np.array(weights, np.float64),
+                        float(extent))
 
 
-def _on_to_the_window(ray: Ray, end: np.ndarray, scene: Scene, colours, tag: int) -> LineSet:
+def _on_to_the_window(ray: Ray, end: np.ndarray, scene: Scene) -> np.ndarray | None:
     """The window sits at the VRP, often inside the scene: a primary ray that hits
     something before the view plane is continued, thin and dotted, to its pixel on the
     window, so the student sees that the ray goes through that pixel (slide 12)."""
@@ -127,25 +193,11 @@ def _on_to_the_window(ray: Ray, end: np.ndarray, scene: Scene, colours, tag: int
     origin, direction = np.asarray(ray.origin), np.asarray(ray.direction)
     along = float(np.dot(direction, cam.n))
     if along <= 0:
-        return LineSet()
+        return None
     t_window = float(np.dot(np.asarray(cam.vrp) - origin, cam.n)) / along
     if t_window <= float(np.dot(end - origin, direction)):
-        return LineSet()
-    window_point = origin + t_window * direction
-    faint = (*colours["primary"][:3], 0.6)
-    return LineSet.of(end, window_point, faint, "primary-to-window", DOTTED, 1.0, tag)
-
-
-def _shadow_segments(ray: Ray, point: np.ndarray, scene: Scene, colours, width: float, tag: int):
-    for s in ray.shadow:
-        light = np.array(scene.lights[s.light].position)
-        if s.blocked_t is None:
-            yield LineSet.of(point, light, colours["shadow"], "shadow", RAY_DASH["shadow"], width, tag)
-            continue
-        blocker = point + s.blocked_t * np.array(s.direction)
-        yield LineSet.of(point, blocker, colours["shadow"], "shadow", RAY_DASH["shadow"], width, tag)
-        # Past its blocker the shadow ray is drawn dark: that light reaches P only by S.
-        yield LineSet.of(blocker, light, colours["blocked"], "shadow-blocked", RAY_DASH["blocked"], width, tag)
+        return None
+    return origin + t_window * direction
 
 
 def lights_and_eye(scene: Scene, theme: str = "dark") -> tuple[np.ndarray, np.ndarray, list[Label]]:

@@ -26,8 +26,8 @@ class RayRequests:
         # machine: compile); the worker loads it before any tree.
         self._worker.submit("warm-up", _load_ray_tree_kernel)
 
-    def ask_tree(self, scene: Scene, pixel: tuple[int, int]) -> None:
-        self._wanted["tree"] = self._worker.submit("tree", lambda: trace_tree(scene, pixel))
+    def ask_tree(self, scene: Scene, pixel: tuple[int, int], extent: float) -> None:
+        self._wanted["tree"] = self._worker.submit("tree", lambda: trace_tree(scene, pixel, extent))
 
     def ask_primaries(self, scene: Scene, pixel: tuple[int, int], mode: str, extent: float, key: tuple) -> None:
         if "primaries" in self._wanted and self._primaries_asked == (scene, key):
