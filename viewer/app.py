@@ -25,6 +25,7 @@ from viewer.style import BACKGROUND
 MENU_HEIGHT = 22.0   # points
 ARROWS = ((imgui.Key.left_arrow, "left"), (imgui.Key.right_arrow, "right"),
           (imgui.Key.up_arrow, "up"), (imgui.Key.down_arrow, "down"))
+ANY_POPUP = imgui.PopupFlags_.any_popup_id | imgui.PopupFlags_.any_popup_level
 
 
 @dataclasses.dataclass
@@ -60,6 +61,8 @@ class Viewer:
         self.renderer: SceneRenderer | None = None
         self._drawn: dict[str, object] = {}      # part -> the state's revision drawn last
         self.frame_labels, self.marker_labels = [], []
+        self.menu_was_open = False               # a menu or dialog was open as this frame began
+        self.shot_due = False                    # this frame is the one "Save frame as PNG" asked for
 
     def frame_interval(self) -> float:
         """Seconds until the next frame is worth drawing unprompted: 20 frames/s while the
@@ -67,7 +70,7 @@ class Viewer:
         the loop at once. On a CPU-rendered display the frames share the cores with the
         tracer, so drawing more would only slow it."""
         job = self.state.progressive
-        busy = not job.progress.done or job.version != self._drawn.get("image") or self.state.tracing
+        busy = not job.progress.done or job.version != self._drawn.get("image") or self.state.busy
         return 1 / 20 if busy else 0.25
 
     def close(self) -> None:
@@ -80,8 +83,12 @@ class Viewer:
 
     def frame(self, ctx: moderngl.Context, fbo: moderngl.Framebuffer, width: int, height: int):
         """Draw one whole frame: the 3D pane with GL, then every ImGui panel on top.
-        Returns "quit" or "fullscreen" when a key asked for it."""
+        Returns "quit" or "fullscreen" when a key asked for it. ``shot_due`` says whether
+        the window loop should read this frame for "Save frame as PNG": the first frame
+        after the request that began with no menu open (so no menu is in the picture)."""
         state = self.state
+        self.menu_was_open = imgui.is_popup_open("", ANY_POPUP)
+        self.shot_due = state.frame_shot is not None and not self.menu_was_open
         if ctx is not self._ctx:                     # a new context: everything is drawn anew
             self._ctx, self.renderer, self._drawn = ctx, SceneRenderer(ctx), {}
         state.poll()                                 # trees traced meanwhile, a changed file
@@ -212,12 +219,12 @@ class Viewer:
         elif ctrl and (pressed(imgui.Key.minus) or pressed(imgui.Key.keypad_subtract)):
             state.smaller_text()
         elif ctrl and pressed(imgui.Key.s):
-            state.save_session()
+            state.ask_save_session()
         elif ctrl and pressed(imgui.Key.o):
             state.show_open_dialog()
         elif ctrl and pressed(imgui.Key.q):
             return "quit"
-        elif not ctrl:
+        elif not ctrl and not self.menu_was_open:   # Esc or a key that closed a menu is the menu's
             if pressed(imgui.Key.b):
                 state.toggle_blackout()
             elif pressed(imgui.Key.slash) and io.key_shift or pressed(imgui.Key.f1):

@@ -71,9 +71,8 @@ def view(argv: list[str]) -> int:
             result = window.draw_frame(viewer.frame)
             if result == "fullscreen":
                 window.toggle_fullscreen()
-            if state.frame_shot is not None:            # "Save frame as PNG": read before the swap
-                window.save_png(state.frame_shot)
-                state.frame_shot_saved()
+            if viewer.shot_due:                         # "Save frame as PNG": read before the swap
+                state.save_frame(window.read_rgb())     # ... and written off the frame
             last = (result == "quit" or (args.frames is not None and window.frame_count >= args.frames)
                     or (args.seconds is not None and time.monotonic() - started >= args.seconds))
             if last and args.screenshot:

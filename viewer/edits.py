@@ -34,8 +34,13 @@ def checked(scene: Scene, where: str = WHERE) -> Scene:
 
 
 def with_camera(scene: Scene, **changes) -> Scene:
-    """Camera keys: ``vrp``, ``vpn``, ``up``, ``window`` (wl, wr, wb, wt), ``eye`` (in the VCS)."""
-    loaded = _load(scene, "camera", changes)
+    """Camera keys: ``vrp``, ``vpn`` or ``angles`` (φ, θ in degrees, slide 3), ``up``,
+    ``window`` (wl, wr, wb, wt), ``eye`` (in the VCS)."""
+    tables = scene_to_dict(scene)
+    if "angles" in changes:
+        del tables["camera"]["vpn"]              # n from the angles instead
+    tables["camera"].update(_plain(changes))
+    loaded = parse_scene(tables, WHERE)
     return dataclasses.replace(scene, camera=loaded.camera, warnings=loaded.warnings)
 
 
@@ -72,12 +77,6 @@ def with_material(scene: Scene, name: str, **changes) -> Scene:
     materials = dict(scene.materials)
     materials[name] = loaded.materials[name]
     return dataclasses.replace(scene, materials=materials, warnings=loaded.warnings)
-
-
-def _load(scene: Scene, table: str, changes: dict) -> Scene:
-    tables = scene_to_dict(scene)
-    tables[table].update(_plain(changes))
-    return parse_scene(tables, WHERE)
 
 
 def _plain(value):

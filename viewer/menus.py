@@ -11,6 +11,7 @@ import time
 from imgui_bundle import imgui
 
 from tracer.loader import ASSETS
+from viewer.glyphs import shown
 from viewer.state import SESSION_FILE
 
 OPEN_DIALOG = "Open a scene or a session"
@@ -56,7 +57,7 @@ def menu_bar(state) -> None:
     if imgui.menu_item("Help (?)", "", state.show_help)[0]:
         state.toggle_help()
     name = state.scene.source.name if state.scene.source else "scene"
-    imgui.text_disabled(f"   {name}   {state.status}")
+    imgui.text_disabled(shown(f"   {name}   {state.status}"))
     imgui.end_main_menu_bar()
 
 
@@ -66,18 +67,18 @@ def _scene_menu(state) -> None:
     imgui.separator()
     for path in sorted((ASSETS / "scenes").glob("*.toml")):
         if imgui.menu_item(f"Open {path.name}", "", False)[0]:
-            state.open_scene(path)
+            state.ask_open(path)
     if imgui.menu_item("Reload", "", False, state.scene.source is not None)[0]:
         state.reload()
     imgui.separator()
     if imgui.menu_item("Save session", "Ctrl+S", False)[0]:
-        state.save_session()
+        state.ask_save_session()
     if imgui.menu_item(f"Open session ({SESSION_FILE})", "", False, SESSION_FILE.exists())[0]:
-        state.open_session()
+        state.ask_open(SESSION_FILE)
     if imgui.menu_item("Save frame as PNG", "", False)[0]:
         state.ask_frame_shot(f"raytree-frame-{time.strftime('%H%M%S')}.png")
     if imgui.menu_item("Save image as PNG", "", False)[0]:
-        state.save_image(f"raytree-image-{time.strftime('%H%M%S')}.png")
+        state.ask_save_image(f"raytree-image-{time.strftime('%H%M%S')}.png")
 
 
 def open_dialog(state) -> None:
@@ -94,7 +95,7 @@ def open_dialog(state) -> None:
     entered, text = imgui.input_text("##path", state.dialog_path, imgui.InputTextFlags_.enter_returns_true)
     state.set_dialog_path(text)
     if imgui.button("Open") or entered:
-        state.open_path(state.dialog_path)
+        state.ask_open(state.dialog_path)
         state.show_open_dialog(False)
         imgui.close_current_popup()
     imgui.same_line()

@@ -3,7 +3,9 @@ pane's progress line.
 
 Each function draws for a :class:`viewer.state.ViewerState` and changes it only through
 its public methods; a slider passes its label as the edit's ``gesture``, so a drag is
-one undo step.
+one undo step. A value typed into a slider (Ctrl+click) is clamped to the slider's
+range; every edit is then checked as a scene file is, and a refusal is said in the
+panel's last lines, whose height never changes: the fields above never move.
 """
 
 from __future__ import annotations
@@ -12,12 +14,16 @@ import math
 
 from imgui_bundle import imgui
 
-from tracer.camera import angles_to_vpn
 from viewer.explain import rgb
+from viewer.glyphs import shown
 
 FIXED = (imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse)
 SAMPLES = [1, 4, 9, 16]      # k × k grids (slide 31)
-MATERIAL_SLIDERS = (("ka", 1.0), ("kd", 1.0), ("ks", 1.0), ("kr", 1.0), ("kt", 1.0), ("ior", 2.5), ("shininess", 256.0))
+MATERIAL_SLIDERS = (("ka", 0.0, 1.0), ("kd", 0.0, 1.0), ("ks", 0.0, 1.0), ("kr", 0.0, 1.0), ("kt", 0.0, 1.0),
+                    ("ior", 0.01, 2.5), ("shininess", 0.0, 256.0))
+CLAMP = imgui.SliderFlags_.always_clamp      # Ctrl+click typing stays in the slider's range
+REFUSAL_LINES = 4                            # the panel's last lines, kept for a refusal
+REFUSAL_COLOUR = {"dark": imgui.ImVec4(1.0, 0.45, 0.3, 1.0), "light": imgui.ImVec4(0.75, 0.15, 0.0, 1.0)}
 
 
 def begin_panel(title: str, rect) -> None:
@@ -29,10 +35,34 @@ def begin_panel(title: str, rect) -> None:
 
 def controls(state, rect) -> None:
     begin_panel("Controls", rect)
+    footer = REFUSAL_LINES * imgui.get_text_line_height_with_spacing() + imgui.get_style().item_spacing.y
+    imgui.begin_child("fields", (0, -footer))
+    _fields(state)
+    imgui.end_child()
+    refusal_line(state)
+    imgui.end()
+
+
+def refusal_line(state) -> None:
+    """Why the last change was not taken, in the space left at the panel's foot (the
+    whole text in a tooltip if it is longer)."""
+    imgui.begin_child("refusal", (0, 0), 0, imgui.WindowFlags_.no_scrollbar)
     if state.message:
-        imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(1.0, 0.45, 0.3, 1.0))
-        imgui.text_wrapped(f"Not applied: {state.message}")
+        imgui.push_style_color(imgui.Col_.text, REFUSAL_COLOUR[state.theme])
+        imgui.text_wrapped(shown(f"Not applied: {state.message}"))
         imgui.pop_style_color()
+        if imgui.is_window_hovered():
+            imgui.begin_tooltip()
+            imgui.push_text_wrap_pos(imgui.get_font_size() * 40)
+            imgui.text_unformatted(shown(state.message))
+            imgui.pop_text_wrap_pos()
+            imgui.end_tooltip()
+    else:
+        imgui.text_disabled("Every edit is checked as a scene file is.")
+    imgui.end_child()
+
+
+def _fields(state) -> None:
     if imgui.collapsing_header("Camera: the VCS (slides 2-12)", imgui.TreeNodeFlags_.default_open):
         _camera(state)
     if imgui.collapsing_header("Rendering (slides 24, 30-31)", imgui.TreeNodeFlags_.default_open):
@@ -50,18 +80,15 @@ def controls(state, rect) -> None:
             if imgui.tree_node(f"{name}"):
                 _material(state, name, m)
                 imgui.tree_pop()
-    imgui.end()
 
 
 def _camera(state) -> None:
     cam = state.scene.camera
     _camera_field(state, "VRP r", "vrp", cam.vrp)
     _camera_field(state, "VPN n", "vpn", cam.vpn)
-    phi = math.degrees(math.acos(max(-1.0, min(1.0, cam.n[2]))))
-    theta = math.degrees(math.atan2(cam.n[1], cam.n[0]))
-    changed, (phi2, theta2) = imgui.slider_float2("phi, theta", [phi, theta], -180.0, 180.0, "%.1f")
+    changed, (phi, theta) = imgui.slider_float2("phi, theta", list(state.angles), -360.0, 360.0, "%.1f", CLAMP)
     if changed:
-        state.set_camera("phi, theta", vpn=angles_to_vpn(phi2, theta2))
+        state.set_angles(phi, theta, "phi, theta")
     _camera_field(state, "up", "up", cam.up)
     changed, window = imgui.input_float4("window wl wr wb wt", imgui.ImVec4(*cam.window), "%.3f",
                                          imgui.InputTextFlags_.enter_returns_true)
@@ -85,10 +112,10 @@ def _rendering(state) -> None:
     changed, size = imgui.input_int2("width, height", [img.width, img.height], imgui.InputTextFlags_.enter_returns_true)
     if changed:
         state.set_render(width=int(size[0]), height=int(size[1]))
-    changed, depth = imgui.slider_int("max_depth", r.max_depth, 0, 12)
+    changed, depth = imgui.slider_int("max_depth", r.max_depth, 0, 12, "%d", CLAMP)
     if changed:
         state.set_render("max_depth", max_depth=depth)
-    changed, tau = imgui.slider_float("min_contribution", r.min_contribution, 0.0, 0.5, "%.3f")
+    changed, tau = imgui.slider_float("min_contribution", r.min_contribution, 0.0, 0.5, "%.3f", CLAMP)
     if changed:
         state.set_render("min_contribution", min_contribution=tau)
     current = SAMPLES.index(r.samples_per_pixel) if r.samples_per_pixel in SAMPLES else 0
@@ -104,8 +131,8 @@ def _material(state, name: str, m) -> None:
     changed, c = imgui.color_edit3("color Od", list(m.color))
     if changed:
         state.set_material(name, f"{name} color", color=tuple(c))
-    for key, top in MATERIAL_SLIDERS:
-        changed, x = imgui.slider_float(key, getattr(m, key), 0.01 if key == "ior" else 0.0, top, "%.3f")
+    for key, low, top in MATERIAL_SLIDERS:
+        changed, x = imgui.slider_float(key, getattr(m, key), low, top, "%.3f", CLAMP)
         if changed:
             state.set_material(name, f"{name} {key}", **{key: x})
 
@@ -114,7 +141,7 @@ def progress_line(state) -> None:
     """The image's progress bar, and the pixel on show (or the one being traced)."""
     p = state.progressive.progress
     if getattr(p, "error", None):
-        imgui.text_wrapped(f"tracer error: {p.error}")
+        imgui.text_wrapped(shown(f"tracer error: {p.error}"))
         return
     left = "done" if p.done else f"{p.seconds_left:.1f} s left" if p.seconds_left is not None else ""
     overlay = f"{p.pass_name}  {100 * p.fraction:.0f}%  {p.rays_per_second / 1e6:.1f} Mrays/s  {left}"

@@ -20,6 +20,8 @@ light markers), ``lines_revision`` (the ray segments); the image by
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import time
 from pathlib import Path
 
@@ -37,7 +39,7 @@ from viewer.lines import SOLID, LineSet
 from viewer.options import FONT_SCALES, KINDS, LINE_MODES, THEMES
 from viewer.orbit import OrbitCamera, view_from_eye
 from viewer.session import Session
-from viewer.overlay import tree_lines
+from viewer.overlay import tree_segments
 from viewer.picking import step_pixel
 from viewer.style import RAY_COLOURS
 from viewer.requests import RayRequests
@@ -79,6 +81,7 @@ class ViewerState:
         self.frame_shot: Path | None = None      # a frame PNG asked for; the window loop saves it
         self.message = ""                        # why the last change was not taken
         self._status = ("", 0.0)                 # what the last file operation did, and when
+        self._angles = ((0.0, 0.0), None)        # (φ, θ) as entered, and the vpn they made
         self.geometry_revision = self.frame_revision = self.lines_revision = 0
         self.center, self.radius = np.zeros(3), 1.0    # the scene's bounding sphere, set by _take
         self.progressive = ProgressiveRenderer()
@@ -125,6 +128,24 @@ class ViewerState:
     def set_camera(self, gesture: str | None = None, **changes) -> bool:
         """``vrp``, ``vpn``, ``up``, ``window``, ``eye``: up ∥ n is refused (slide 4)."""
         return self.edit(lambda s: with_camera(s, **changes), gesture)
+
+    @property
+    def angles(self) -> tuple[float, float]:
+        """(φ, θ) of n in degrees, n = (sin φ cos θ, sin φ sin θ, cos φ) (slide 3): as they
+        were entered while n is the one they made (θ = 240 stays 240), else from n with
+        φ in [0, 180] and θ in [0, 360)."""
+        entered, vpn = self._angles
+        if vpn == self.scene.camera.vpn:
+            return entered
+        n = self.scene.camera.n
+        return math.degrees(math.acos(max(-1.0, min(1.0, n[2])))), math.degrees(math.atan2(n[1], n[0])) % 360.0
+
+    def set_angles(self, phi: float, theta: float, gesture: str | None = None) -> bool:
+        """n from the angles φ, θ (degrees), checked as a file's ``angles = [φ, θ]`` is."""
+        taken = self.set_camera(gesture, angles=(float(phi), float(theta)))
+        if taken:
+            self._angles = ((float(phi), float(theta)), self.scene.camera.vpn)
+        return taken
 
     def set_light(self, k: int, gesture: str | None = None, **changes) -> bool:
         """``position``, ``intensity`` of light ``k``."""
@@ -318,8 +339,10 @@ class ViewerState:
         parts = []
         if self.traced is not None:
             highlight = self.hovered_ray if self.hovered_ray is not None else self.selected_ray
-            parts.append(tree_lines(self.traced.tree, self.traced.scene, self.radius, self.theme,
-                                    frozenset(self.visible), self.min_weight, highlight))
+            if self.traced.segments.extent != self.radius:     # the scene's bounds moved since it was traced
+                self.traced = dataclasses.replace(
+                    self.traced, segments=tree_segments(self.traced.tree, self.traced.scene, self.radius))
+            parts.append(self.traced.segments.lines(self.theme, frozenset(self.visible), self.min_weight, highlight))
         p = self.primaries
         if self.pixel is not None and p is not None and p.key[0] == self.line_mode:
             colour = RAY_COLOURS[self.theme]["primary"]
@@ -374,7 +397,7 @@ class ViewerState:
                 self.traced = None
                 self.lines_revision += 1
             return
-        self._requests.ask_tree(self.scene, self.pixel)
+        self._requests.ask_tree(self.scene, self.pixel, self.radius)
         self._ask_for_primaries()
 
     def _ask_for_primaries(self) -> None:

@@ -13,9 +13,10 @@ from imgui_bundle import imgui
 
 from viewer.diagram import MAX_LEVELS, layout
 from viewer.explain import formula_lines, num, rgb
+from viewer.glyphs import shown
 from viewer.orbit import project
 from viewer.panels import begin_panel
-from viewer.state import KINDS, LINE_MODES
+from viewer.options import KINDS, LINE_MODES
 from viewer.style import RAY_COLOURS
 
 LEGEND = (("primary", "solid"), ("reflected", "dashed"), ("transmitted", "dash-dot"),
@@ -88,12 +89,34 @@ def inspector(state, rect) -> None:
     if state.tree.truncated:
         imgui.text_colored(imgui.ImVec4(1, 0.6, 0.2, 1), "recording stopped at the ray cap")
     imgui.begin_child("rays")
-    hovered = None
-    for index, ray in enumerate(state.rays):
-        hovered = _ray_node(state, index, ray) or hovered
+    hovered = _ray_list(state)
     imgui.end_child()
     state.hover_ray(hovered)
     imgui.end()
+
+
+def _ray_list(state) -> int | None:
+    """The rays as tree nodes. A closed row out of sight is only counted, and its height
+    left blank: a deep glass tree has thousands of rows, too many to draw every frame."""
+    storage = imgui.get_state_storage()
+    row = imgui.get_text_line_height_with_spacing()          # a closed, unframed tree node
+    spacing = imgui.get_style().item_spacing.y
+    top = imgui.get_scroll_y()
+    bottom = top + imgui.get_window_height()
+    hovered, skipped = None, 0
+    for index, ray in enumerate(state.rays):
+        y = imgui.get_cursor_pos_y() + skipped * row
+        if (y + row < top or y > bottom) and not storage.get_int(imgui.get_id(f"###ray{index}"), 0):
+            skipped += 1
+            continue
+        if skipped:
+            imgui.dummy((1.0, skipped * row - spacing))
+            skipped = 0
+        over = _ray_node(state, index, ray)
+        hovered = over if over is not None else hovered
+    if skipped:
+        imgui.dummy((1.0, skipped * row - spacing))
+    return hovered
 
 
 def _ray_node(state, index: int, ray) -> int | None:
@@ -112,7 +135,7 @@ def _ray_node(state, index: int, ray) -> int | None:
             imgui.text(f"t = {num(h.t, 4)}  point {rgb(h.point)}  normal {rgb(h.normal)}  "
                        f"{'entering' if h.entering else 'leaving'} {h.object_name}  kr = {num(h.kr)}, kt = {num(h.kt)}")
         for line in formula_lines(ray, state.tree_scene):     # the scene the tree was traced in
-            imgui.text(line)
+            imgui.text(shown(line))
         if ray.stop:
             imgui.text_disabled(f"stop: {ray.stop}")
         imgui.tree_pop()
