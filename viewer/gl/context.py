@@ -195,6 +195,7 @@ class Window(GLTarget):
     def _update_io(self) -> None:
         glfw = self._glfw
         glfw.poll_events()  # callbacks write into the (current) ImGui context's io
+        self.input.flush_keys()
         win_w, win_h = glfw.get_window_size(self.window)
         fb_w, fb_h = glfw.get_framebuffer_size(self.window)
         self.io.display_size = (win_w, win_h)

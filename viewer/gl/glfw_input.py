@@ -11,6 +11,8 @@ from __future__ import annotations
 import glfw
 from imgui_bundle import imgui
 
+from .keys import KeyQueue
+
 
 def _build_key_map() -> dict[int, imgui.Key]:
     """GLFW key code -> ImGui key."""
@@ -71,6 +73,7 @@ class GlfwInput:
         glfw.set_window_focus_callback(window, self.on_focus)
         self._mod_down = {mod: False for mod in _MODIFIERS}
         self._pending_releases: set = set()
+        self.keys = KeyQueue()          # key events wait here for the frame: see viewer.gl.keys
 
     def update_modifiers(self) -> None:
         """Ctrl/Shift/Alt/Super from the key state (X11's ``mods`` lag on the modifier itself).
@@ -99,13 +102,19 @@ class GlfwInput:
             self._mod_down[mod] = False
         self._pending_releases.clear()
 
+    def flush_keys(self) -> None:
+        """Hand this frame's key events to ImGui, a burst of presses of one key as one
+        (every event while a text field has the keyboard); call after polling."""
+        io = imgui.get_io()
+        self.keys.flush(io.add_key_event, typing=io.want_text_input)
+
     def on_key(self, _window, key, _scancode, action, _mods) -> None:
         if action == glfw.REPEAT:
             return  # ImGui makes its own key repeat from down/up events
         self.update_modifiers()
         imgui_key = KEY_MAP.get(key)
         if imgui_key is not None:
-            imgui.get_io().add_key_event(imgui_key, action == glfw.PRESS)
+            self.keys.add(imgui_key, action == glfw.PRESS)
 
     def on_char(self, _window, codepoint) -> None:
         imgui.get_io().add_input_character(codepoint)
