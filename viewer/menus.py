@@ -26,11 +26,19 @@ KEYS = [
 ]
 
 
+def _escape_closes_it() -> None:
+    """Esc closes the open menu (ImGui does so only with keyboard navigation on, which
+    would take the arrow keys from the pixel); the frame then leaves that Esc alone."""
+    if imgui.is_key_pressed(imgui.Key.escape):
+        imgui.close_current_popup()
+
+
 def menu_bar(state) -> None:
     if not imgui.begin_main_menu_bar():
         return
     if imgui.begin_menu("Scene"):
         _scene_menu(state)
+        _escape_closes_it()
         imgui.end_menu()
     if imgui.begin_menu("View"):
         if imgui.menu_item("View from the eye", "V", False)[0]:
@@ -45,6 +53,7 @@ def menu_bar(state) -> None:
             state.smaller_text()
         if imgui.menu_item("Blackout", "B", state.blackout)[0]:
             state.toggle_blackout()
+        _escape_closes_it()
         imgui.end_menu()
     if imgui.begin_menu("Edit"):
         if imgui.menu_item("Undo", "Ctrl+Z", False, state.can_undo)[0]:
@@ -53,6 +62,7 @@ def menu_bar(state) -> None:
             state.redo()
         if imgui.menu_item("Reset all", "", False)[0]:
             state.reset_all()
+        _escape_closes_it()
         imgui.end_menu()
     if imgui.menu_item("Help (?)", "", state.show_help)[0]:
         state.toggle_help()

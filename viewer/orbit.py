@@ -197,6 +197,14 @@ class OrbitCamera:
     def finite(self) -> bool:
         return bool(np.isfinite(self.target).all() and np.isfinite([self.distance, self.yaw, self.pitch]).all())
 
+    def near(self, center, radius: float) -> bool:
+        """Whether the camera is within the bounds :meth:`keep_near` keeps it in."""
+        if not self.finite():
+            return False
+        slack = 1.0 + 1e-9
+        return (NEAR_LIMIT * radius / slack <= self.distance <= FAR_LIMIT * radius * slack
+                and float(np.linalg.norm(self.target - np.asarray(center, np.float64))) <= PAN_LIMIT * radius * slack)
+
     def keep_near(self, center, radius: float) -> bool:
         """Bounded navigation: the distance kept within [NEAR_LIMIT, FAR_LIMIT]·radius and
         the target within PAN_LIMIT·radius of ``center``, so the scene stays in view.

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from imgui_bundle import imgui
 
 from viewer.explain import rgb
@@ -71,10 +72,10 @@ def _fields(state) -> None:
         for k, light in enumerate(state.scene.lights):
             changed, p = imgui.drag_float3(f"L{k} position", list(light.position), 0.05)
             if changed:
-                state.set_light(k, f"L{k} position", position=tuple(p))
+                state.set_light(k, f"L{k} position", position=typed(light.position, p))
             changed, c = imgui.color_edit3(f"L{k} intensity", list(light.intensity))
             if changed:
-                state.set_light(k, f"L{k} intensity", intensity=tuple(c))
+                state.set_light(k, f"L{k} intensity", intensity=typed(light.intensity, c))
     if state.scene.materials and imgui.collapsing_header("Materials"):
         for name, m in state.scene.materials.items():
             if imgui.tree_node(f"{name}"):
@@ -88,12 +89,12 @@ def _camera(state) -> None:
     _camera_field(state, "VPN n", "vpn", cam.vpn)
     changed, (phi, theta) = imgui.slider_float2("phi, theta", list(state.angles), -360.0, 360.0, "%.1f", CLAMP)
     if changed:
-        state.set_angles(phi, theta, "phi, theta")
+        state.set_angles(decimal(phi), decimal(theta), "phi, theta")
     _camera_field(state, "up", "up", cam.up)
     changed, window = imgui.input_float4("window wl wr wb wt", imgui.ImVec4(*cam.window), "%.3f",
                                          imgui.InputTextFlags_.enter_returns_true)
     if changed:
-        state.set_camera(window=(window.x, window.y, window.z, window.w))
+        state.set_camera(window=typed(cam.window, (window.x, window.y, window.z, window.w)))
     _camera_field(state, "eye (VCS)", "eye", cam.eye)
     imgui.text_disabled("derived: u = n x v, M rows u, v, n")
     for name, row in zip("uvn", cam.M):
@@ -104,7 +105,19 @@ def _camera(state) -> None:
 def _camera_field(state, label: str, key: str, value) -> None:
     changed, x = imgui.input_float3(label, list(value), "%.3f", imgui.InputTextFlags_.enter_returns_true)
     if changed:
-        state.set_camera(**{key: tuple(x)})
+        state.set_camera(**{key: typed(value, x)})
+
+
+def typed(old, new) -> tuple:
+    """The boxes of a field hold float32: a box the user did not change keeps its value,
+    a changed one takes what was typed (see :func:`decimal`)."""
+    return tuple(float(o) if np.float32(o) == np.float32(n) else decimal(n) for o, n in zip(old, new))
+
+
+def decimal(x: float) -> float:
+    """The shortest decimal a float32 box or slider holds, as the float64 it reads as:
+    2.4 typed stays 2.4, not 2.4000000953674316."""
+    return float(str(np.float32(x)))
 
 
 def _rendering(state) -> None:
@@ -117,7 +130,7 @@ def _rendering(state) -> None:
         state.set_render("max_depth", max_depth=depth)
     changed, tau = imgui.slider_float("min_contribution", r.min_contribution, 0.0, 0.5, "%.3f", CLAMP)
     if changed:
-        state.set_render("min_contribution", min_contribution=tau)
+        state.set_render("min_contribution", min_contribution=decimal(tau))
     current = SAMPLES.index(r.samples_per_pixel) if r.samples_per_pixel in SAMPLES else 0
     changed, k = imgui.combo("samples per pixel", current, [f"{n} ({math.isqrt(n)}x{math.isqrt(n)})" for n in SAMPLES])
     if changed:
@@ -130,11 +143,11 @@ def _rendering(state) -> None:
 def _material(state, name: str, m) -> None:
     changed, c = imgui.color_edit3("color Od", list(m.color))
     if changed:
-        state.set_material(name, f"{name} color", color=tuple(c))
+        state.set_material(name, f"{name} color", color=typed(m.color, c))
     for key, low, top in MATERIAL_SLIDERS:
         changed, x = imgui.slider_float(key, getattr(m, key), low, top, "%.3f", CLAMP)
         if changed:
-            state.set_material(name, f"{name} {key}", **{key: x})
+            state.set_material(name, f"{name} {key}", **{key: decimal(x)})
 
 
 def progress_line(state) -> None:

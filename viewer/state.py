@@ -168,10 +168,10 @@ class ViewerState:
         return bool(self.history.redo_stack)
 
     def undo(self) -> None:
-        """Back one edit; a refusal's message goes (the fields show the scene again)."""
+        """Back one edit; a refusal's message goes (the fields show the scene on show)."""
+        self.message = ""
         scene = self.history.undo(self.scene)
         if scene is not None:
-            self.message = ""
             self._take(scene, remember=False)
 
     def redo(self) -> None:
@@ -207,10 +207,8 @@ class ViewerState:
                 self.center, self.radius = center, extent
             if radius != self.radius and self.traced is not None:
                 self.lines_revision += 1                         # sky rays are drawn radius long
-        if refit or previous is None:
-            self.reset_view()
-        else:
-            self._keep_view()                    # an undo can shrink the scene: keep it in view
+        if refit or previous is None or not self.orbit.near(self.center, self.radius):
+            self.reset_view()                    # an undo that shrank the scene: show it whole again
         if self.pixel is not None:
             w, h = scene.image.width, scene.image.height
             self.pixel = (min(self.pixel[0], w - 1), min(self.pixel[1], h - 1))
@@ -289,14 +287,17 @@ class ViewerState:
             (self.visible.add if on else self.visible.discard)(kind)
             self.lines_revision += 1
 
-    def set_min_weight(self, weight: float) -> None:
-        """Prune rays (with their subtrees) whose weight is below ``weight``."""
+    def set_min_weight(self, weight: float) -> bool:
+        """Prune rays (with their subtrees) whose weight is below ``weight`` (a finite
+        number >= 0; anything else is refused in ``message``)."""
         weight = float(weight)
-        if not weight >= 0.0:
-            raise ValueError(f"min weight must be >= 0, got {weight}")
+        if not 0.0 <= weight < math.inf:
+            self.message = f"min weight must be a finite number >= 0, got {weight}"
+            return False
         if weight != self.min_weight:
             self.min_weight = weight
             self.lines_revision += 1
+        return True
 
     def set_line_mode(self, mode: str) -> None:
         """Whose primary rays the 3D pane draws: the "pixel"'s, its "row"'s or its "column"'s."""

@@ -79,7 +79,8 @@ def inspector(state, rect) -> None:
     if state.tracing:
         imgui.text_colored(TRACING, "tracing...")
     imgui.new_line()
-    changed, w = imgui.slider_float("prune rays below weight", state.min_weight, 0.0, 0.5, "%.3f")
+    changed, w = imgui.slider_float("prune rays below weight", state.min_weight, 0.0, 0.5, "%.3f",
+                                    imgui.SliderFlags_.always_clamp)
     if changed:
         state.set_min_weight(w)
     changed, k = imgui.combo("draw primary rays of", LINE_MODES.index(state.line_mode),
