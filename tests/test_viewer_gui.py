@@ -218,11 +218,11 @@ def test_undo_and_reset_all_take_the_refusal_away(driver):
 
 
 def test_the_menu_bar_status_goes_after_a_few_seconds(driver, monkeypatch):
-    import viewer.state
+    import viewer.state_files
     driver.key("s", ctrl=True)
     driver.settle()
     assert driver.state.status.startswith("saved ")
-    monkeypatch.setattr(viewer.state, "STATUS_SECONDS", 0.0)
+    monkeypatch.setattr(viewer.state_files, "STATUS_SECONDS", 0.0)
     assert driver.state.status == ""
 
 
