@@ -156,3 +156,49 @@ def test_the_window_opens_and_a_click_shows_the_ray_tree(xvfb_display, tmp_path)
     assert rgb.shape == (720, 1280, 3)
     assert colour_count(rgb, lay.image, sky, 3) > 5_000
     assert colour_count(rgb, lay.diagram, PRIMARY) > 20, "no ray tree after the click"
+
+
+def test_135_fast_up_presses_in_the_window_stop_when_the_keys_stop(xvfb_display, tmp_path):
+    """Through GLFW's callbacks and the key queue: 135 Up presses from xdotool step the
+    pixel a few times, and it stands still once the keys stop (it went on for 50 s)."""
+    if shutil.which("xdotool") is None:
+        pytest.skip("xdotool not installed (apt-get install -y xdotool)")
+    import json
+
+    env = dict(os.environ, DISPLAY=xvfb_display)
+    proc = subprocess.Popen([sys.executable, "-m", "viewer.cli", "view", str(tracer.DEFAULT_SCENE), "--size", "1280x720",
+                             "--pixel", "160", "200", "--seconds", "120"],
+                            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    session = tmp_path / "raytree-session.json"
+
+    def saved_pixel():
+        session.unlink(missing_ok=True)
+        subprocess.run(["xdotool", "key", "ctrl+s"], env=env, check=True)
+        deadline = time.monotonic() + 30
+        while not session.exists():
+            assert time.monotonic() < deadline, "Ctrl+S wrote no session"
+            time.sleep(0.1)
+        return json.loads(session.read_text())["pixel"]
+
+    try:
+        found = subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "raytree"],
+                               env=env, capture_output=True, text=True, timeout=60)
+        assert found.returncode == 0, found.stderr
+        window = found.stdout.split()[0]
+        subprocess.run(["xdotool", "mousemove", "--window", window, "5", "400"], env=env, check=True)
+        time.sleep(2)
+        assert saved_pixel() == [160, 200]
+        subprocess.run(["xdotool", "key", "--delay", "4", *["Up"] * 135], env=env, check=True)
+        time.sleep(2)
+        first = saved_pixel()
+        time.sleep(3)
+        second = saved_pixel()
+        subprocess.run(["xdotool", "key", "ctrl+q"], env=env, check=True)
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, stderr
+    print(f"after 135 Up presses: pixel {first}, 3 s later {second}")
+    assert first == second, f"the pixel went on stepping: {first} then {second}"
+    assert first[0] == 160 and 200 - 135 < first[1] < 200, first
