@@ -23,7 +23,7 @@ SAMPLES = [1, 4, 9, 16]      # k × k grids (slide 31)
 MATERIAL_SLIDERS = (("ka", 0.0, 1.0), ("kd", 0.0, 1.0), ("ks", 0.0, 1.0), ("kr", 0.0, 1.0), ("kt", 0.0, 1.0),
                     ("ior", 0.01, 2.5), ("shininess", 0.0, 256.0))
 CLAMP = imgui.SliderFlags_.always_clamp      # Ctrl+click typing stays in the slider's range
-REFUSAL_LINES = 4                            # the panel's last lines, kept for a refusal
+REFUSAL_LINES = 5                            # the panel's last lines, kept for a refusal
 REFUSAL_COLOUR = {"dark": imgui.ImVec4(1.0, 0.45, 0.3, 1.0), "light": imgui.ImVec4(0.75, 0.15, 0.0, 1.0)}
 
 

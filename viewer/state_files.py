@@ -76,8 +76,8 @@ class FileMethods:
         path = opened.path
         if isinstance(opened, Refused):
             self.message, self.status = str(opened.error), ""
-            if path.suffix.lower() != ".json":
-                self._watch.watch(path)              # saving the file fixed loads it
+            if path.suffix.lower() != ".json" and path.is_file():
+                self._watch.watch(path)              # a broken scene file: saving it fixed loads it
             return False
         if opened.scene is not None:
             self.initial_scene = opened.scene
