@@ -336,9 +336,15 @@ def random_point(d, rng):
     return rng.random() * SIZE[0], rng.random() * SIZE[1]
 
 
-def random_step(d, rng, tokens) -> None:
-    io, action = d.io, rng.choice(["click", "drag", "wheel", "key", "type", "menu", "move"],
-                                  p=[0.25, 0.1, 0.1, 0.25, 0.15, 0.1, 0.05])
+def random_step(d, rng, tokens) -> str:
+    """One random action of a user (a few io events and frames); returns its name."""
+    io, action = d.io, str(rng.choice(["click", "drag", "wheel", "key", "type", "menu", "move"],
+                                      p=[0.25, 0.1, 0.1, 0.25, 0.15, 0.1, 0.05]))
+    _act(d, io, action, rng, tokens)
+    return action
+
+
+def _act(d, io, action, rng, tokens) -> None:
     if action == "click":
         x, y = random_point(d, rng)
         ctrl = rng.random() < 0.1
@@ -374,7 +380,8 @@ def random_step(d, rng, tokens) -> None:
         d.events += 2
         d.frame()
     elif action == "key":
-        key = getattr(imgui.Key, KEYS[rng.integers(len(KEYS))])
+        name = "b" if d.state.blackout and rng.random() < 0.5 else KEYS[rng.integers(len(KEYS))]
+        key = getattr(imgui.Key, name)                # (out of a blackout soon: it draws nothing)
         mods = [m for m, p in ((imgui.Key.mod_ctrl, 0.4), (imgui.Key.mod_shift, 0.1)) if rng.random() < p]
         for m in mods:
             io.add_key_event(m, True)
@@ -391,7 +398,8 @@ def random_step(d, rng, tokens) -> None:
         fields = [k for k, v in d.recorder.items.items()
                   if v["kind"] in FIELDS and v["frame"] >= imgui.get_frame_count() - 2]
         if not fields:
-            return d.frame()
+            d.frame()
+            return
         item = d.recorder.items[fields[rng.integers(len(fields))]]
         label = fields[fields.index(next(k for k in fields if d.recorder.items[k] is item))]
         slider = item["kind"].startswith(("slider", "drag"))
@@ -452,13 +460,15 @@ def test_a_seeded_random_input_run(small, tmp_path, monkeypatch, whitted):
     rng = np.random.default_rng(SEED)
     with Driver.open(small, SIZE) as d:
         d.frame(5)
-        rss0, warm, steps = rss_mb(), None, 0
+        rss0, warm, steps, refusals, actions = rss_mb(), None, 0, set(), {}
         d.frame_seconds.clear()
         d.events = 0
         started = time.perf_counter()
         while d.events < EVENTS:
-            random_step(d, rng, tokens)
+            action = random_step(d, rng, tokens)
+            actions[action] = actions.get(action, 0) + 1
             steps += 1
+            refusals.add(d.state.message)
             finite_state(d.state)
             if steps % 50 == 0:
                 assert np.isfinite(d.state.progressive.image).all()
@@ -472,7 +482,8 @@ def test_a_seeded_random_input_run(small, tmp_path, monkeypatch, whitted):
     figures = (f"random GUI run (seed {SEED}): {d.events} events, {steps} steps, {len(frames)} frames in {seconds:.0f} s; "
                f"frame median {1e3 * np.median(frames):.0f} ms, p95 {1e3 * np.percentile(frames, 95):.0f} ms, "
                f"max {1e3 * frames.max():.0f} ms; RSS {rss0:.0f} MB at the start, {warm:.0f} MB warmed up, "
-               f"{rss1:.0f} MB at the end")
+               f"{rss1:.0f} MB at the end; {len(refusals - {''})} different refusals; "
+               + ", ".join(f"{n} {a}" for a, n in sorted(actions.items())))
     print(figures)
     assert frames.max() < FRAME_BOUND, figures
     assert rss1 - rss0 < RSS_GROWTH_MB and rss1 - warm < RSS_WARM_GROWTH_MB, figures
