@@ -94,9 +94,11 @@ def test_nan_for_a_light_and_a_shininess_is_refused(driver):
     assert "light 0: position must be a finite number, got nan" in driver.state.message
     driver.click_item("Materials")
     driver.click_item("glass")
-    driver.type_into("glass/shininess", "nan", slider=True)
-    assert np.isfinite(driver.state.scene.materials["glass"].shininess)
-    assert driver.state.scene.materials["glass"].shininess == 128.0 or "shininess" in driver.state.message
+    driver.type_into("glass/shininess", "nan", slider=True)         # a clamp lets NaN through: the check does not
+    assert driver.state.scene.materials["glass"].shininess == 128.0
+    assert "material 'glass': shininess must be a finite number, got nan" in driver.state.message
+    driver.type_into("glass/shininess", "inf", slider=True)         # clamped to the slider's top
+    assert driver.state.scene.materials["glass"].shininess == 256.0 and driver.state.message == ""
 
 
 @pytest.mark.parametrize("label, text, key, expected", [
