@@ -489,3 +489,26 @@ def test_a_seeded_random_input_run(small, tmp_path, monkeypatch, whitted):
     print(figures)
     assert frames.max() < FRAME_BOUND, figures
     assert rss1 - rss0 < RSS_GROWTH_MB and rss1 - warm < RSS_WARM_GROWTH_MB, figures
+
+
+def test_a_frame_that_raises_never_closes_the_window(driver, monkeypatch, capsys):
+    """A defect not found yet: the frame's error is printed once and said in the Controls;
+    ImGui's error recovery closes what the frame left open, and the next frames draw."""
+    from viewer import cli
+    calls = []
+
+    def broken(state, rect):
+        calls.append(1)
+        imgui.begin("half a panel")
+        raise RuntimeError("a panel fell over")
+    monkeypatch.setattr("viewer.tree_panels.diagram", broken)
+    for _ in range(3):
+        assert cli.draw_frame(driver.target, driver.viewer) is None
+    assert len(calls) == 3 and "internal error (RuntimeError: a panel fell over)" in driver.state.message
+    err = capsys.readouterr().err
+    assert err.count("Traceback") == 1 and "RuntimeError: a panel fell over" in err       # printed once
+    monkeypatch.undo()
+    driver.frame(2)
+    driver.click(*driver.image_point(5, 5))
+    driver.settle()
+    assert driver.state.tree is not None and driver.state.tree.pixel == (5, 5)

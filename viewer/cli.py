@@ -11,6 +11,7 @@ import argparse
 import os
 import sys
 import time
+import traceback
 from pathlib import Path
 
 import tracer
@@ -68,7 +69,7 @@ def view(argv: list[str]) -> int:
     try:
         while not window.should_close:
             drawn = time.monotonic()
-            result = window.draw_frame(viewer.frame)
+            result = draw_frame(window, viewer)
             if result == "fullscreen":
                 window.toggle_fullscreen()
             if viewer.shot_due:                         # "Save frame as PNG": read before the swap
@@ -87,6 +88,23 @@ def view(argv: list[str]) -> int:
         state.close()
         window.close()
     return 0
+
+
+def draw_frame(target, viewer) -> str | None:
+    """One frame of the window loop. A frame that raises does not close the window: the
+    error is printed once (with its traceback) and said in the Controls' refusal line."""
+    try:
+        return target.draw_frame(viewer.frame)
+    except Exception as error:  # noqa: BLE001 -- whatever went wrong, the class keeps its window
+        text = f"{type(error).__name__}: {error}"
+        if text not in _reported:
+            _reported.add(text)
+            traceback.print_exc()
+        viewer.state.message = f"internal error ({text}); the window goes on, details on the terminal"
+        return None
+
+
+_reported: set[str] = set()
 
 
 def snapshot(argv: list[str]) -> int:

@@ -63,7 +63,9 @@ class GLTarget:
 
         The framebuffer is bound with viewport and scissor covering it all; the
         ImGui draw data is rendered after ``frame`` returns, over what it drew.
-        Returns what ``frame`` returned (``run_window`` stops on ``False``).
+        Returns what ``frame`` returned (``run_window`` stops on ``False``). If ``frame``
+        raises, what it left open is closed and the frame ended before the error goes on
+        up: the next frame can be drawn.
         """
         imgui.set_current_context(self.imgui_context)
         self._update_io()
@@ -72,12 +74,30 @@ class GLTarget:
         self.fbo.viewport = (0, 0, width, height)
         self.fbo.scissor = (0, 0, width, height)
         imgui.new_frame()
-        result = frame(self.ctx, self.fbo, width, height)
+        opened = imgui.internal.ErrorRecoveryState()
+        imgui.internal.error_recovery_store_state(opened)
+        try:
+            result = frame(self.ctx, self.fbo, width, height)
+        except Exception:
+            self._recover(opened)
+            raise
         imgui.render()
         self.renderer.render(imgui.get_draw_data(), self.fbo)
         self._after_frame()
         self.frame_count += 1
         return result
+
+    def _recover(self, opened) -> None:
+        """A frame raised: close what it left open (windows, children, pushed styles) and
+        end it, so that the next frame can begin (ImGui's error recovery)."""
+        io = imgui.get_io()
+        asserting, io.config_error_recovery_enable_assert = io.config_error_recovery_enable_assert, False
+        try:
+            imgui.internal.error_recovery_try_to_recover_state(opened)
+            imgui.render()
+        finally:
+            io.config_error_recovery_enable_assert = asserting
+        self._after_frame()
 
     def _after_frame(self) -> None:
         """Hook after a frame has consumed its input (the window releases held modifiers)."""
