@@ -147,6 +147,7 @@ def test_a_deep_glass_tree_never_freezes_a_frame(whitted, tmp_path, monkeypatch)
         d.settle()
         assert (tmp_path / "raytree-session.json").exists()
         worst = max(d.frame_seconds)
+        print(f"deep glass tree: {len(d.state.rays)} rays, {len(d.frame_seconds)} frames, the slowest {worst:.2f} s")
         assert worst < FRAME_BOUND, f"a frame took {worst:.2f} s"
 
 
@@ -164,6 +165,18 @@ def test_a_burst_of_135_up_presses_stops_when_the_keys_stop(driver):
     driver.frame(20)
     assert driver.state.pixel == after_burst or driver.state.pixel[1] >= after_burst[1] - 1
     assert 40 - driver.state.pixel[1] <= 6                       # a few steps, not 135
+
+
+def test_a_held_arrow_key_steps_with_imgui_s_repeat_and_stops_on_release(driver):
+    driver.click(*driver.image_point(30, 40))
+    driver.settle()
+    driver.keys.add(imgui.Key.up_arrow, True)
+    driver.frame(30)                                  # half a second at ImGui's 1/60 s frames
+    held = driver.state.pixel
+    assert 2 <= 40 - held[1] <= 8                     # the first step, then its repeat
+    driver.keys.add(imgui.Key.up_arrow, False)
+    driver.frame(30)
+    assert driver.state.pixel == held
 
 
 def test_opening_a_scene_reads_it_off_the_frame(driver, monkeypatch):
