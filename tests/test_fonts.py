@@ -20,6 +20,8 @@ def shown_strings():
     tracer/ (refusals and ray trees are shown in the viewer), docstrings left out; and the
     text of every lesson file."""
     for path in sorted((ROOT / "viewer").rglob("*.py")) + sorted((ROOT / "tracer").rglob("*.py")):
+        if path.name == "glyphs.py":               # its table lists stand-ins for glyphs a font may lack
+            continue
         tree = ast.parse(path.read_text())
         docstrings = {id(node.body[0].value) for node in ast.walk(tree)
                       if isinstance(node, (ast.Module, ast.FunctionDef, ast.ClassDef, ast.AsyncFunctionDef))

@@ -20,35 +20,33 @@ light markers), ``lines_revision`` (the ray segments); the image by
 
 from __future__ import annotations
 
+import dataclasses
+import math
+import time
 from pathlib import Path
 
 import numpy as np
 
 import tracer
-from tracer import CameraError, SceneError
-from tracer.output import write_image
 from tracer.progressive import ProgressiveRenderer
-from viewer import session
-from viewer.edits import with_camera, with_light, with_material
+from viewer.edits import checked, with_camera, with_light, with_material, with_settings
+from viewer.files import FileJobs
 from viewer.geometry import scene_extent
 from viewer.history import History
 from viewer.jobs import Primaries, TracedTree, primaries_key
 from viewer.lines import SOLID, LineSet
+from viewer.options import FONT_SCALES, KINDS, LINE_MODES, THEMES
 from viewer.orbit import OrbitCamera, view_from_eye
-from viewer.overlay import tree_lines
+from viewer.overlay import tree_segments
 from viewer.picking import step_pixel
-from viewer.style import RAY_COLOURS
 from viewer.requests import RayRequests
+from viewer.state_files import SESSION_FILE, FileMethods  # noqa: F401 -- SESSION_FILE for the menus
+from viewer.style import RAY_COLOURS
 from viewer.watch import FileWatch
 
-KINDS = ("primary", "reflected", "transmitted", "shadow", "normal")   # what the 3D pane can show
-LINE_MODES = ("pixel", "row", "column")      # whose primary rays are drawn: the pixel's, its row's, column's
-THEMES = ("dark", "light")                   # light: for a projector
-FONT_SCALES = (0.6, 3.0)
 TEXT_STEP = 1.15                             # Ctrl+= / Ctrl+- scale the text by this
 # The observer starts behind and to the left of the lecture's eye, above it (slide 1's view).
 DEFAULT_YAW, DEFAULT_PITCH = 215.0, 22.0
-SESSION_FILE = Path("raytree-session.json")
 
 
 def _choice(what: str, value, choices) -> None:
@@ -56,9 +54,10 @@ def _choice(what: str, value, choices) -> None:
         raise ValueError(f"{what} must be one of {', '.join(map(repr, choices))}, got {value!r}")
 
 
-class ViewerState:
+class ViewerState(FileMethods):
     """One viewer session's state; see the module docstring. Not thread-safe: use it from
-    one thread (the UI's, or a script's); the background work reports through :meth:`poll`."""
+    one thread (the UI's, or a script's); the background work reports through :meth:`poll`.
+    Its files (scene file, sessions, pictures) are :class:`viewer.state_files.FileMethods`."""
 
     def __init__(self, scene: tracer.Scene, theme: str = "dark"):
         _choice("theme", theme, THEMES)
@@ -79,24 +78,37 @@ class ViewerState:
         self.dialog_path = str(scene.source) if scene.source else ""
         self.frame_shot: Path | None = None      # a frame PNG asked for; the window loop saves it
         self.message = ""                        # why the last change was not taken
-        self.status = ""                         # what the last file operation did
+        self._status = ("", 0.0)                 # what the last file operation did, and when
+        self._angles = ((0.0, 0.0), None)        # (φ, θ) as entered, and the vpn they made
         self.geometry_revision = self.frame_revision = self.lines_revision = 0
-        self.center, self.radius = np.zeros(3), None   # the scene's bounding sphere, set by _take
+        self.center, self.radius = np.zeros(3), 1.0    # the scene's bounding sphere, set by _take
         self.progressive = ProgressiveRenderer()
         self.orbit = OrbitCamera((0, 0, 0), 10, DEFAULT_YAW, DEFAULT_PITCH)
         self._requests = RayRequests()
+        self._files = FileJobs()
         self._watch = FileWatch()
         self._take(scene, remember=False, refit=True)
 
     # ---- the scene and its edits --------------------------------------------------------
 
-    def set_scene(self, scene: tracer.Scene, refit: bool = False) -> None:
-        """Show another scene (one undo step); ``refit`` also resets the observer's view."""
+    def set_scene(self, scene: tracer.Scene, refit: bool = False) -> bool:
+        """Show another scene (one undo step), checked as a scene file is (a refused one
+        keeps the scene on show and says why in ``message``); ``refit`` also resets the
+        observer's view. Returns whether it was taken."""
+        try:
+            checked(scene)
+        except ValueError as error:
+            self.message = str(error)
+            return False
+        self.message = ""
         self._take(scene, remember=True, refit=refit)
+        return True
 
     def edit(self, make, gesture: str | None = None) -> bool:
-        """Apply ``make(scene) -> scene``. A refused edit (CameraError, SceneError,
-        ValueError) keeps the last valid scene and leaves its reason in ``message``.
+        """Apply ``make(scene) -> scene`` (the functions of :mod:`viewer.edits`, which check
+        the edited scene as the loader checks a file). A refused edit (SceneError,
+        CameraError or another ValueError) keeps the last valid scene and leaves the
+        loader's reason in ``message``.
 
         Edits with the same ``gesture`` (a slider's name) less than
         ``viewer.history.MERGE_SECONDS`` apart are one undo step: a dragged slider.
@@ -104,7 +116,7 @@ class ViewerState:
         """
         try:
             scene = make(self.scene)
-        except (CameraError, SceneError, ValueError) as error:
+        except ValueError as error:              # SceneError and CameraError are ValueErrors
             self.message = str(error)
             return False
         self.message = ""
@@ -114,6 +126,24 @@ class ViewerState:
     def set_camera(self, gesture: str | None = None, **changes) -> bool:
         """``vrp``, ``vpn``, ``up``, ``window``, ``eye``: up ∥ n is refused (slide 4)."""
         return self.edit(lambda s: with_camera(s, **changes), gesture)
+
+    @property
+    def angles(self) -> tuple[float, float]:
+        """(φ, θ) of n in degrees, n = (sin φ cos θ, sin φ sin θ, cos φ) (slide 3): as they
+        were entered while n is the one they made (θ = 240 stays 240), else from n with
+        φ in [0, 180] and θ in [0, 360)."""
+        entered, vpn = self._angles
+        if vpn == self.scene.camera.vpn:
+            return entered
+        n = self.scene.camera.n
+        return math.degrees(math.acos(max(-1.0, min(1.0, n[2])))), math.degrees(math.atan2(n[1], n[0])) % 360.0
+
+    def set_angles(self, phi: float, theta: float, gesture: str | None = None) -> bool:
+        """n from the angles φ, θ (degrees), checked as a file's ``angles = [φ, θ]`` is."""
+        taken = self.set_camera(gesture, angles=(float(phi), float(theta)))
+        if taken:
+            self._angles = ((float(phi), float(theta)), self.scene.camera.vpn)
+        return taken
 
     def set_light(self, k: int, gesture: str | None = None, **changes) -> bool:
         """``position``, ``intensity`` of light ``k``."""
@@ -125,7 +155,7 @@ class ViewerState:
 
     def set_render(self, gesture: str | None = None, **changes) -> bool:
         """``width``, ``height``, ``max_depth``, ``min_contribution``, ``samples_per_pixel``, ``sampler``..."""
-        return self.edit(lambda s: s.with_settings(**changes), gesture)
+        return self.edit(lambda s: with_settings(s, **changes), gesture)
 
     @property
     def can_undo(self) -> bool:
@@ -136,6 +166,8 @@ class ViewerState:
         return bool(self.history.redo_stack)
 
     def undo(self) -> None:
+        """Back one edit; a refusal's message goes (the fields show the scene on show)."""
+        self.message = ""
         scene = self.history.undo(self.scene)
         if scene is not None:
             self._take(scene, remember=False)
@@ -143,10 +175,13 @@ class ViewerState:
     def redo(self) -> None:
         scene = self.history.redo(self.scene)
         if scene is not None:
+            self.message = ""
             self._take(scene, remember=False)
 
     def reset_all(self) -> None:
-        """Back to the scene as opened, the view reset, nothing selected (one undo step)."""
+        """Back to the scene as opened, the view reset, nothing selected, no message
+        (one undo step)."""
+        self.message = ""
         self._take(self.initial_scene, remember=True, refit=True)
         self.select_pixel(None)
 
@@ -165,11 +200,13 @@ class ViewerState:
         if frame:
             self.frame_revision += 1
             radius = self.radius
-            self.center, self.radius = scene_extent(scene)       # bounding builds the meshes: only now
-            if radius is not None and radius != self.radius and self.traced is not None:
+            center, extent = scene_extent(scene)
+            if np.isfinite(center).all() and np.isfinite(extent):   # else: too large to bound in floats
+                self.center, self.radius = center, extent
+            if radius != self.radius and self.traced is not None:
                 self.lines_revision += 1                         # sky rays are drawn radius long
-        if refit:
-            self.reset_view()
+        if refit or previous is None or not self.orbit.near(self.center, self.radius):
+            self.reset_view()                    # an undo that shrank the scene: show it whole again
         if self.pixel is not None:
             w, h = scene.image.width, scene.image.height
             self.pixel = (min(self.pixel[0], w - 1), min(self.pixel[1], h - 1))
@@ -248,14 +285,17 @@ class ViewerState:
             (self.visible.add if on else self.visible.discard)(kind)
             self.lines_revision += 1
 
-    def set_min_weight(self, weight: float) -> None:
-        """Prune rays (with their subtrees) whose weight is below ``weight``."""
+    def set_min_weight(self, weight: float) -> bool:
+        """Prune rays (with their subtrees) whose weight is below ``weight`` (a finite
+        number >= 0; anything else is refused in ``message``)."""
         weight = float(weight)
-        if not weight >= 0.0:
-            raise ValueError(f"min weight must be >= 0, got {weight}")
+        if not 0.0 <= weight < math.inf:
+            self.message = f"min weight must be a finite number >= 0, got {weight}"
+            return False
         if weight != self.min_weight:
             self.min_weight = weight
             self.lines_revision += 1
+        return True
 
     def set_line_mode(self, mode: str) -> None:
         """Whose primary rays the 3D pane draws: the "pixel"'s, its "row"'s or its "column"'s."""
@@ -298,8 +338,10 @@ class ViewerState:
         parts = []
         if self.traced is not None:
             highlight = self.hovered_ray if self.hovered_ray is not None else self.selected_ray
-            parts.append(tree_lines(self.traced.tree, self.traced.scene, self.radius, self.theme,
-                                    frozenset(self.visible), self.min_weight, highlight))
+            if self.traced.segments.extent != self.radius:     # the scene's bounds moved since it was traced
+                self.traced = dataclasses.replace(
+                    self.traced, segments=tree_segments(self.traced.tree, self.traced.scene, self.radius))
+            parts.append(self.traced.segments.lines(self.theme, frozenset(self.visible), self.min_weight, highlight))
         p = self.primaries
         if self.pixel is not None and p is not None and p.key[0] == self.line_mode:
             colour = RAY_COLOURS[self.theme]["primary"]
@@ -309,25 +351,39 @@ class ViewerState:
     # ---- the observer's camera (the 3D pane) --------------------------------------------
 
     def reset_view(self) -> None:
-        """The starting view: from behind the eye and above, framing the objects, the eye and
-        the window (the lights may lie outside: their markers and shadow rays lead to them)."""
+        """The starting view (R): from behind the eye and above, framing the objects, the
+        eye and the window (the lights may lie outside: their markers and shadow rays lead
+        to them)."""
         center, radius = scene_extent(self.scene, lights=False)
+        if not (np.isfinite(center).all() and np.isfinite(radius)):
+            center, radius = self.center, self.radius            # too large to bound in floats
         self.orbit = OrbitCamera(center, 1.0, DEFAULT_YAW, DEFAULT_PITCH, up=(0.0, 1.0, 0.0))
         self.orbit.fit(center, 0.8 * radius)
 
     def view_from_eye(self) -> None:
         """Put the observer at the lecture's eye, looking through the window's centre."""
         self.orbit = view_from_eye(self.scene.camera)
+        self._keep_view()
 
     def rotate_view(self, dx: float, dy: float) -> None:
         """Orbit as a mouse drag by (dx, dy) pixels would."""
         self.orbit.rotate(dx, dy)
+        self._keep_view()
 
     def pan_view(self, dx: float, dy: float, pane_height: float) -> None:
         self.orbit.pan(dx, dy, pane_height)
+        self._keep_view()
 
     def zoom_view(self, steps: float) -> None:
+        """Scroll ``steps`` notches in (> 0) or out, within the bounds that keep the scene in view."""
         self.orbit.zoom(steps)
+        self._keep_view()
+
+    def _keep_view(self) -> None:
+        """Bounded navigation (viewer.orbit.OrbitCamera.keep_near); a camera gone
+        non-finite is reset."""
+        if not self.orbit.keep_near(self.center, self.radius):
+            self.reset_view()
 
     # ---- background work ----------------------------------------------------------------
 
@@ -340,7 +396,7 @@ class ViewerState:
                 self.traced = None
                 self.lines_revision += 1
             return
-        self._requests.ask_tree(self.scene, self.pixel)
+        self._requests.ask_tree(self.scene, self.pixel, self.radius)
         self._ask_for_primaries()
 
     def _ask_for_primaries(self) -> None:
@@ -360,13 +416,15 @@ class ViewerState:
         return self._requests.dropped
 
     def poll(self) -> None:
-        """Take what the background finished (trees, rays) and reload a changed scene file;
-        the frame calls this first."""
+        """Take what the background finished (trees, rays, files opened or saved) and look
+        at the scene file; the frame calls this first, and it never waits."""
         self._apply_results()
-        if self._watch.due():
-            self.reload_if_changed()
+        if self._watch.due() and self._watch.changed():
+            self.ask_open(self._watch.path)          # read on the file worker: a big scene too
 
     def _apply_results(self) -> None:
+        for result in self._files.take():
+            self._apply_file(result)
         for result in self._requests.take():
             if result.error is not None:
                 self.message = f"tracing failed: {result.error}"
@@ -380,94 +438,31 @@ class ViewerState:
                 self.primaries = result.value
                 self.lines_revision += 1
 
+    @property
+    def busy(self) -> bool:
+        """Something asked for is still on its way: a tree, rays, a file."""
+        return self.tracing or self._files.pending
+
     def wait_idle(self, timeout: float | None = None) -> bool:
-        """Block until the trees and rays asked for have arrived and are applied (for
-        scripts, tests and snapshots); False if ``timeout`` seconds ran out first."""
-        done = self._requests.wait_idle(timeout)
-        self._apply_results()
-        return done and not self.tracing
+        """Block until the trees, rays and files asked for have arrived and are applied
+        (for scripts, tests and snapshots); False if ``timeout`` seconds ran out first."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            left = None if deadline is None else max(0.0, deadline - time.monotonic())
+            done = self._files.wait_idle(left) and self._requests.wait_idle(left)
+            self._apply_results()                    # an opened session asks for its pixel's tree
+            if not self.busy or not done:
+                return done and not self.busy
 
     def wait_image(self, timeout: float | None = None) -> bool:
         """Block until the image is fully traced; False if ``timeout`` ran out first."""
         return self.progressive.wait(timeout)
 
     def close(self) -> None:
-        """Stop both background threads; safe to call twice."""
+        """Stop the background threads; safe to call twice."""
+        self._files.close()
         self._requests.close()
         self.progressive.close()
-
-    # ---- files: the scene file, sessions, pictures --------------------------------------
-
-    def reload_if_changed(self) -> None:
-        """Reload the scene file if it changed on disk (a broken file keeps the scene and says why)."""
-        if self._watch.changed():
-            self.open_scene(self._watch.path)
-
-    def open_path(self, path) -> None:
-        """Open a scene file (.toml) or a session (.json)."""
-        path = Path(path).expanduser()
-        if path.suffix.lower() == ".json":
-            self.open_session(path)
-        else:
-            self.open_scene(path)
-
-    def open_scene(self, path) -> None:
-        """Open a scene file: it becomes what "Reset all" returns to."""
-        path = Path(path)
-        try:
-            scene = tracer.load_scene(path)
-        except SceneError as error:
-            self.message = str(error)
-            self._watch.watch(path)                  # saving the file fixed loads it
-            return
-        self.initial_scene = scene
-        self._take(scene, remember=True, refit=True)
-        self._watch.watch(path)                      # from this version of the file on
-        self.message, self.status = "", f"opened {path}"
-
-    def reload(self) -> None:
-        if self.scene.source is not None:
-            self.open_scene(self.scene.source)
-
-    def save_session(self, path=SESSION_FILE) -> Path:
-        """The scene as edited, the selected pixel and the view, as JSON (viewer.session)."""
-        view = {"yaw": self.orbit.yaw, "pitch": self.orbit.pitch,
-                "target": [float(x) for x in self.orbit.target], "distance": self.orbit.distance}
-        path = session.save_session(path, self.scene, self.pixel, view)
-        self.status = f"saved {path.resolve()}"
-        return path
-
-    def open_session(self, path=SESSION_FILE) -> None:
-        """Open a session: its scene (one undo step), its pixel and its view."""
-        try:
-            opened = session.load_session(path)
-            scene, pixel = opened["scene"], opened["pixel"]
-            if pixel is not None and not (0 <= pixel[0] < scene.image.width and 0 <= pixel[1] < scene.image.height):
-                raise ValueError(f"{path}: pixel {list(pixel)} is outside the "
-                                 f"{scene.image.width}x{scene.image.height} image")
-        except (ValueError, SceneError) as error:
-            self.message = str(error)
-            return
-        self._take(scene, remember=True, refit=True)
-        self.select_pixel(pixel)
-        view = opened["view"]
-        if "yaw" in view and "pitch" in view:      # sessions before "target" saved the angles only
-            self.orbit.yaw, self.orbit.pitch = float(view["yaw"]), float(view["pitch"])
-        if "target" in view and "distance" in view:
-            self.orbit.target, self.orbit.distance = np.array(view["target"], np.float64), float(view["distance"])
-        self.message, self.status = "", f"opened {path}"
-
-    def save_image(self, path) -> None:
-        """The image as traced so far, as PNG."""
-        write_image(path, self.progressive.image, self.scene.render.gamma)
-        self.status = f"saved {path}"
-
-    def ask_frame_shot(self, path) -> None:
-        """Ask the window loop to save the next frame as PNG (it reads the framebuffer)."""
-        self.frame_shot = Path(path)
-
-    def frame_shot_saved(self) -> None:
-        self.status, self.frame_shot = f"saved {self.frame_shot.resolve()}", None
 
     def show_open_dialog(self, on: bool = True) -> None:
         self.open_dialog = on
