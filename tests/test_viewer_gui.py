@@ -144,7 +144,7 @@ def test_a_deep_glass_tree_never_freezes_a_frame(whitted, tmp_path, monkeypatch)
         inspector = d.item("prune rays below weight")["rect"]
         for k in range(8):                            # hover down the ray list: highlights
             d.move(inspector[0] + 60, inspector[3] + 30 + 16 * k)
-        d.menu("View", "Projector theme (light)")     # every line recoloured
+        d.menu("View", "Light theme")     # every line recoloured
         d.key("s", ctrl=True)
         d.settle()
         assert (tmp_path / "raytree-session.json").exists()

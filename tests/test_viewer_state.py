@@ -316,3 +316,30 @@ def test_arrow_keys_step_and_stop_at_the_edges():
     assert step_pixel(0, 0, "right", 5, 4) == (1, 0)
     assert step_pixel(4, 3, "down", 5, 4) == (4, 3)
     assert step_pixel(2, 2, "up", 5, 4) == (2, 1)
+
+
+def test_projector_mode_is_one_switch_and_gives_back_what_it_found():
+    state = ViewerState(tracer.load_scene().with_settings(width=32, height=24))
+    try:
+        state.larger_text()
+        before = (state.theme, state.font_scale, state.line_scale)
+        lines = state.lines_revision
+        state.set_projector(True)
+        assert (state.theme, state.line_scale) == ("light", 2.0) and state.font_scale >= 1.5
+        assert state.lines_revision > lines                      # the rays are drawn again, thicker
+        state.set_projector(False)
+        assert (state.theme, state.font_scale, state.line_scale) == before
+        state.toggle_scene_only()
+        assert state.scene_only
+    finally:
+        state.close()
+
+
+def test_the_layout_follows_the_text_size_and_can_give_the_3d_pane_the_window():
+    from viewer.app import layout_for
+
+    plain, large = layout_for(1600, 900), layout_for(1600, 900, text_scale=1.5)
+    assert large.controls[2] > plain.controls[2] and large.controls[2] <= 0.45 * 1600
+    assert large.scene[0] + large.scene[2] + large.image[2] + large.controls[2] == pytest.approx(1600)
+    only = layout_for(1600, 900, scene_only=True)
+    assert only.scene[2] == 1600 and only.scene[1] + only.scene[3] == 900 and only.image[2] == 0

@@ -38,10 +38,15 @@ class Layout:
     diagram: tuple
 
 
-def layout_for(width: float, height: float) -> Layout:
-    """3D pane and image pane side by side on top, panels below and on the right."""
-    top = MENU_HEIGHT
-    side = max(300.0, 0.25 * width)
+def layout_for(width: float, height: float, text_scale: float = 1.0, scene_only: bool = False) -> Layout:
+    """3D pane and image pane side by side on top, panels below and on the right; the
+    panels on the right widen with the text (up to 45% of the window), so larger text is
+    not cut off. ``scene_only``: the 3D pane fills the window under the menu bar."""
+    top = MENU_HEIGHT * text_scale
+    if scene_only:
+        gone = (width, top, 0.0, 0.0)
+        return Layout(scene=(0, top, width, height - top), image=gone, controls=gone, inspector=gone, diagram=gone)
+    side = min(max(300.0, 0.25 * width) * text_scale, 0.45 * width)
     main = width - side
     upper = max(200.0, 0.62 * (height - top))
     lower = height - top - upper
@@ -109,11 +114,14 @@ class Viewer:
         fbo.clear(*BACKGROUND[state.theme])
         if state.blackout:
             return self._keys()
-        self.layout = layout_for(io.display_size.x, io.display_size.y)
+        self.layout = layout_for(io.display_size.x, io.display_size.y, state.font_scale, state.scene_only)
         self._upload_image()
         self._draw_scene(height, scale)
         menus.menu_bar(state)
         self._scene_pane()
+        if state.scene_only:                         # the 3D pane alone (key 3)
+            menus.open_dialog(state)
+            return self._keys()
         self._image_pane()
         controls = self.layout.controls
         if self.lesson is not None:                  # lessons: the lesson panel above the controls
@@ -151,11 +159,11 @@ class Viewer:
             frame, self.frame_labels = frame_lines(state.scene, state.radius, state.theme)
             if lesson is not None:                   # lessons: the parts of the frame a step hides
                 frame, self.frame_labels = lesson.filter_frame(frame, self.frame_labels)
-            renderer.set_lines("frame", frame)
+            renderer.set_lines("frame", frame.scaled(state.line_scale))
             positions, colors, self.marker_labels = lights_and_eye(state.scene, state.theme)
             renderer.set_points("markers", positions, colors, 10.0)
         if self._changed("lines", state.lines_revision):
-            renderer.set_lines("rays", state.ray_lines(), see_through=True)
+            renderer.set_lines("rays", state.ray_lines().scaled(state.line_scale), see_through=True)
         if lesson is not None and self._changed("lesson", (lesson.revision, id(state.traced), state.theme)):
             renderer.set_lines("lesson", lesson_panel.lines(lesson, state.theme), see_through=True)   # lessons
         x, y, w, h = self.layout.scene
@@ -190,7 +198,9 @@ class Viewer:
         if self.lesson is not None:                  # lessons: the step's labels and pointers
             lesson_panel.annotations(self.lesson, self.view, self.proj, (x, y, w, h))
         imgui.set_cursor_pos((8, 6))
+        imgui.push_text_wrap_pos(w - 8)              # wraps in a narrow pane or with large text
         imgui.text_disabled("3D scene: drag to orbit, right-drag to pan, wheel to zoom; V: view from the eye")
+        imgui.pop_text_wrap_pos()
         imgui.end()
 
     def _image_pane(self) -> None:
@@ -201,7 +211,8 @@ class Viewer:
         imgui.begin("Image (slides 11-13)", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize
                     | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.no_scrollbar)
         avail = imgui.get_content_region_avail()
-        bar = imgui.get_frame_height() * 2.2
+        # room under the image: the progress bar and two lines (the pixel's line may wrap)
+        bar = imgui.get_frame_height() + 2.2 * imgui.get_text_line_height_with_spacing()
         origin = imgui.get_cursor_screen_pos()
         pane = (avail.x, max(avail.y - bar, 1))
         W, H = state.scene.image.width, state.scene.image.height
@@ -251,6 +262,10 @@ class Viewer:
         elif not ctrl and not self.menu_was_open:   # Esc or a key that closed a menu is the menu's
             if pressed(imgui.Key.b):
                 state.toggle_blackout()
+            elif pressed(imgui.Key.p):
+                state.set_projector(not state.projector)
+            elif pressed(imgui.Key._3):
+                state.toggle_scene_only()
             elif pressed(imgui.Key.slash) and io.key_shift or pressed(imgui.Key.f1):
                 state.toggle_help()
             elif pressed(imgui.Key.v):

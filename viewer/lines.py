@@ -48,6 +48,12 @@ class LineSet:
             np.concatenate([p.width for p in parts]),
             [k for p in parts for k in p.kinds], [t for p in parts for t in p.tags])
 
+    def scaled(self, factor: float) -> LineSet:
+        """The same segments, ``factor`` times as wide (projector mode)."""
+        if factor == 1.0:
+            return self
+        return LineSet(self.starts, self.ends, self.colors, self.dash, self.width * factor, self.kinds, self.tags)
+
     def select(self, mask) -> LineSet:
         mask = np.asarray(mask, bool)
         idx = np.flatnonzero(mask)

@@ -18,7 +18,8 @@ OPEN_DIALOG = "Open a scene or a session"
 KEYS = [
     ("click", "inspect a pixel's ray tree"), ("arrows", "step the selected pixel"),
     ("drag / right-drag / wheel", "orbit / pan / zoom the 3D pane"), ("V", "view from the eye"),
-    ("R", "reset the view"), ("F", "fullscreen"), ("B", "blackout"), ("Ctrl+= / Ctrl+-", "text size"),
+    ("R", "reset the view"), ("F", "fullscreen"), ("B", "blackout"), ("P", "projector mode"),
+    ("3", "the 3D pane alone"), ("Ctrl+= / Ctrl+-", "text size"),
     ("Ctrl+Z / Ctrl+Y", "undo / redo"), ("Ctrl+S", "save the session"), ("Ctrl+O", "open a scene or session"),
     ("Esc", "clear the selection"),
     ("Ctrl+Q", "quit"),
@@ -45,7 +46,11 @@ def menu_bar(state) -> None:
             state.view_from_eye()
         if imgui.menu_item("Reset view", "R", False)[0]:
             state.reset_view()
-        if imgui.menu_item("Projector theme (light)", "", state.theme == "light")[0]:
+        if imgui.menu_item("Projector mode (light, large, thick lines)", "P", state.projector)[0]:
+            state.set_projector(not state.projector)
+        if imgui.menu_item("3D pane only", "3", state.scene_only)[0]:
+            state.toggle_scene_only()
+        if imgui.menu_item("Light theme", "", state.theme == "light")[0]:
             state.set_theme("light" if state.theme == "dark" else "dark")
         if imgui.menu_item("Larger text", "Ctrl+=", False)[0]:
             state.larger_text()

@@ -162,9 +162,9 @@ def progress_line(state) -> None:
         overlay = "loading the tracer (its first run on a machine compiles it: about 20 s)"
     imgui.progress_bar(p.fraction, imgui.ImVec2(-1, 0), overlay)
     if state.tracing and state.pixel is not None:
-        imgui.text(f"tracing pixel ({state.pixel[0]}, {state.pixel[1]})...   arrows: step the pixel")
+        imgui.text_wrapped(f"tracing pixel ({state.pixel[0]}, {state.pixel[1]})...   arrows: step the pixel")
     elif state.pixel is not None and state.tree is not None:
         i, j = state.tree.pixel
-        imgui.text(f"pixel ({i}, {j})  I = {rgb(state.tree.color)}   arrows: step the pixel")
+        imgui.text_wrapped(f"pixel ({i}, {j})  I = {rgb(state.tree.color)}   arrows: step the pixel")
     else:
         imgui.text_disabled("click a pixel to see its ray tree")

@@ -45,6 +45,7 @@ from viewer.style import RAY_COLOURS
 from viewer.watch import FileWatch
 
 TEXT_STEP = 1.15                             # Ctrl+= / Ctrl+- scale the text by this
+PROJECTOR_TEXT, PROJECTOR_LINES = 1.5, 2.0    # projector mode: text scale at least, line width times
 # The observer starts behind and to the left of the lecture's eye, above it (slide 1's view).
 DEFAULT_YAW, DEFAULT_PITCH = 215.0, 22.0
 
@@ -63,6 +64,10 @@ class ViewerState(FileMethods):
         _choice("theme", theme, THEMES)
         self.theme = theme
         self.font_scale = 1.0
+        self.line_scale = 1.0                    # ray and frame lines, thicker on a projector
+        self.projector = False
+        self.scene_only = False                  # the 3D pane fills the window
+        self._before_projector = (theme, 1.0)
         self.scene: tracer.Scene | None = None
         self.initial_scene = scene               # what "Reset all" returns to
         self.history = History()
@@ -318,6 +323,26 @@ class ViewerState(FileMethods):
 
     def smaller_text(self) -> None:
         self.font_scale = max(FONT_SCALES[0], self.font_scale / TEXT_STEP)
+
+    def set_projector(self, on: bool) -> None:
+        """Projector mode, one switch for a lecture hall: the light theme, text 1.5 times as
+        large and lines twice as thick; off gives back the theme and text size it found."""
+        if on == self.projector:
+            return
+        if on:
+            self._before_projector = (self.theme, self.font_scale)
+            self.set_theme("light")
+            self.font_scale = max(self.font_scale, PROJECTOR_TEXT)
+        else:
+            theme, self.font_scale = self._before_projector
+            self.set_theme(theme)
+        self.projector, self.line_scale = on, PROJECTOR_LINES if on else 1.0
+        self.frame_revision += 1
+        self.lines_revision += 1
+
+    def toggle_scene_only(self) -> None:
+        """The 3D pane alone, filling the window (the other panes come back with the same key)."""
+        self.scene_only = not self.scene_only
 
     def toggle_help(self) -> None:
         self.show_help = not self.show_help

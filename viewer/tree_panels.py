@@ -85,25 +85,30 @@ def inspector(state, rect) -> None:
                                "Its rays appear in the 3D pane and here, with the slide formulas filled in.")
         imgui.end()
         return
-    for kind in KINDS:
+    right = imgui.get_cursor_screen_pos().x + imgui.get_content_region_avail().x
+    for n, kind in enumerate(KINDS):
+        box = imgui.get_frame_height() + imgui.get_style().item_inner_spacing.x + imgui.calc_text_size(kind).x
+        if n and imgui.get_item_rect_max().x + imgui.get_style().item_spacing.x + box <= right:
+            imgui.same_line()                      # the toggles wrap onto a second row when the text is large
         changed, on = imgui.checkbox(kind, kind in state.visible)
         if changed:
             state.set_visible(kind, on)
-        imgui.same_line()
     if state.tracing:
         imgui.text_colored(TRACING, "tracing...")
-    imgui.new_line()
+    field = 0.42 * imgui.get_content_region_avail().x   # the rest is the label's, which then fits
+    imgui.set_next_item_width(field)
     changed, w = imgui.slider_float("prune rays below weight", state.min_weight, 0.0, 0.5, "%.3f",
                                     imgui.SliderFlags_.always_clamp)
     if changed:
         state.set_min_weight(w)
+    imgui.set_next_item_width(field)
     changed, k = imgui.combo("draw primary rays of", LINE_MODES.index(state.line_mode),
                              ["this pixel", "its row", "its column"])
     if changed:
         state.set_line_mode(LINE_MODES[k])
     if state.tree.truncated:
         imgui.text_colored(imgui.ImVec4(1, 0.6, 0.2, 1), "recording stopped at the ray cap")
-    imgui.begin_child("rays")
+    imgui.begin_child("rays", (0, 0), 0, imgui.WindowFlags_.horizontal_scrollbar)   # long rows scroll, never cut
     hovered = _ray_list(state)
     imgui.end_child()
     state.hover_ray(hovered)
