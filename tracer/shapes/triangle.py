@@ -64,30 +64,10 @@ def watertight(a, b, c, o, d):
     numbers for two triangles sharing an edge, so no ray slips between them.
     Returns (t, U, V, W, det): weights of a, b, c are U/det, V/det, W/det.
     """
-    kz = 0
-    if abs(d[1]) > abs(d[kz]):
-        kz = 1
-    if abs(d[2]) > abs(d[kz]):
-        kz = 2
-    kx = (kz + 1) % 3
-    ky = (kx + 1) % 3
-    if d[kz] < 0.0:
-        kx, ky = ky, kx
-    sx, sy, sz = d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]
-    pa, pb, pc = sub(a, o), sub(b, o), sub(c, o)
-    ax, ay = pa[kx] - sx * pa[kz], pa[ky] - sy * pa[kz]
-    bx, by = pb[kx] - sx * pb[kz], pb[ky] - sy * pb[kz]
-    cx, cy = pc[kx] - sx * pc[kz], pc[ky] - sy * pc[kz]
-    u = cx * by - cy * bx
-    v = ax * cy - ay * cx
-    w = bx * ay - by * ax
-    if (u < 0.0 or v < 0.0 or w < 0.0) and (u > 0.0 or v > 0.0 or w > 0.0):
-        return INF, 0.0, 0.0, 0.0, 0.0
-    det = u + v + w
-    if det == 0.0:
-        return INF, 0.0, 0.0, 0.0, 0.0
-    t_scaled = (u * pa[kz] + v * pb[kz] + w * pc[kz]) * sz
-    return t_scaled / det, u, v, w, det
+    kx, ky, kz, sx, sy, sz = shear(d)
+    return edge_functions((a[kx] - o[kx], a[ky] - o[ky], a[kz] - o[kz]),
+                          (b[kx] - o[kx], b[ky] - o[ky], b[kz] - o[kz]),
+                          (c[kx] - o[kx], c[ky] - o[ky], c[kz] - o[kz]), sx, sy, sz)
 
 
 @inline
@@ -108,25 +88,32 @@ def shear(d):
 
 
 @inline
-def sheared(tris, index, o, kx, ky, kz, sx, sy, sz):
-    """The watertight test of triangle ``index`` of ``tris`` for a ray already sheared
-    (:func:`shear`): the same numbers, in the same order, as :func:`watertight`, read
-    straight from the table. Returns t, or inf for a miss."""
-    pax, pay, paz = tris[index, 0, kx] - o[0], tris[index, 0, ky] - o[1], tris[index, 0, kz] - o[2]
-    pbx, pby, pbz = tris[index, 1, kx] - o[0], tris[index, 1, ky] - o[1], tris[index, 1, kz] - o[2]
-    pcx, pcy, pcz = tris[index, 2, kx] - o[0], tris[index, 2, ky] - o[1], tris[index, 2, kz] - o[2]
-    ax, ay = pax - sx * paz, pay - sy * paz
-    bx, by = pbx - sx * pbz, pby - sy * pbz
-    cx, cy = pcx - sx * pcz, pcy - sy * pcz
+def edge_functions(pa, pb, pc, sx, sy, sz):
+    """The test itself, for the corners less the ray's origin, in the sheared axes'
+    order (kx, ky, kz): (t, U, V, W, det), t = inf for a miss."""
+    ax, ay = pa[0] - sx * pa[2], pa[1] - sy * pa[2]
+    bx, by = pb[0] - sx * pb[2], pb[1] - sy * pb[2]
+    cx, cy = pc[0] - sx * pc[2], pc[1] - sy * pc[2]
     u = cx * by - cy * bx
     v = ax * cy - ay * cx
     w = bx * ay - by * ax
     if (u < 0.0 or v < 0.0 or w < 0.0) and (u > 0.0 or v > 0.0 or w > 0.0):
-        return INF
+        return INF, 0.0, 0.0, 0.0, 0.0
     det = u + v + w
     if det == 0.0:
-        return INF
-    return (u * paz + v * pbz + w * pcz) * sz / det
+        return INF, 0.0, 0.0, 0.0, 0.0
+    return (u * pa[2] + v * pb[2] + w * pc[2]) * sz / det, u, v, w, det
+
+
+@inline
+def sheared(tris, index, o, kx, ky, kz, sx, sy, sz):
+    """The watertight test of triangle ``index`` of ``tris`` for a ray already sheared
+    (:func:`shear`, ``o`` in the sheared axes' order), read straight from the table:
+    the numbers of :func:`watertight`. Returns t, or inf for a miss."""
+    return edge_functions((tris[index, 0, kx] - o[0], tris[index, 0, ky] - o[1], tris[index, 0, kz] - o[2]),
+                          (tris[index, 1, kx] - o[0], tris[index, 1, ky] - o[1], tris[index, 1, kz] - o[2]),
+                          (tris[index, 2, kx] - o[0], tris[index, 2, ky] - o[1], tris[index, 2, kz] - o[2]),
+                          sx, sy, sz)[0]
 
 
 @jit
