@@ -63,6 +63,7 @@ SPECS = {
     "tree.depth": Spec("number", _PIXEL, "the depth of the tree of {pixel}"),
     "tree.growth_with_depth": Spec("number", _PIXEL, "the rays the tree of {pixel} gains if max_depth goes up by one"),
     "ray.object": Spec("text", _RAY, "what {ray} hits"),
+    "ray.triangle": Spec("number", _RAY, "which face of its mesh {ray} hits"),
     "ray.t": Spec("number", _RAY, "t at the hit of {ray}"),
     "ray.weight": Spec("number", _RAY, "the weight of {ray}"),
     "ray.depth": Spec("number", _RAY, "the depth of {ray}"),
@@ -258,6 +259,10 @@ def _ray(q: Quantity, ray: tracer.Ray, scene: tracer.Scene):
     h = ray.hit
     if field == "t":
         return h.t
+    if field == "triangle":
+        if h.triangle is None:
+            raise Unavailable(f"the {' → '.join(q.ray)} ray hits a {scene.objects[h.object].kind}, not a mesh")
+        return float(h.triangle)
     if field in ("point", "normal"):
         return _list(getattr(h, field))
     if field == "local":

@@ -330,7 +330,7 @@ def test_raytree_lesson_list_prints_name_steps_title(capsys):
     for line, (name, lesson) in zip(lines, LESSONS.items()):
         got_name, steps, title = line.split(maxsplit=2)
         assert (got_name, int(steps), title) == (name, len(lesson.steps), lesson.title)
-    assert lines[0].startswith("01-coordinates ") and lines[-1].startswith("14-whitted ")
+    assert lines[0].startswith("01-coordinates ") and lines[-1].startswith("15-meshes ")
 
 
 def test_raytree_lesson_needs_a_display(monkeypatch, capsys):
