@@ -4,7 +4,11 @@ ray tree of the selected pixel (in 3D, as the lecture's tree diagram, number by 
 A :class:`Viewer` draws what a :class:`viewer.state.ViewerState` holds, one whole frame
 per :meth:`Viewer.frame`, into any framebuffer: the GLFW window (``raytree view``) or an
 EGL one (``raytree snapshot``). It changes nothing but what it has drawn: the panels and
-the keys change the state through its public methods.
+the keys change the state through its public methods. What the 3D pane shows is computed
+by :mod:`viewer.scene_pane`, with no GL, so a snapshot can record it as numbers.
+
+For snapshots it can leave out what depends on the clock (``timing=False``), draw one
+pane alone over the whole frame (``pane``), and show one ray of the inspector open (``expand``).
 """
 
 from __future__ import annotations
@@ -17,14 +21,16 @@ from imgui_bundle import imgui
 from tracer.output import to_8bit
 from viewer import lesson_panel, menus, panels, tree_panels
 from viewer.gl.scene_renderer import SceneRenderer
-from viewer.overlay import frame_lines, lights_and_eye
 from viewer.picking import fit_image, pane_to_pixel, pixel_to_pane
+from viewer.scene_pane import frame_layer, marker_layer, matrices, shown_labels
 from viewer.state import ViewerState
 from viewer.style import BACKGROUND
 
 MENU_HEIGHT = 22.0   # points
 ARROWS = ((imgui.Key.left_arrow, "left"), (imgui.Key.right_arrow, "right"),
           (imgui.Key.up_arrow, "up"), (imgui.Key.down_arrow, "down"))
+#: The panes one can draw alone over the whole frame (``raytree snapshot --pane``).
+PANES = ("scene", "image", "tree", "inspector", "lesson")
 
 
 @dataclasses.dataclass
@@ -50,13 +56,29 @@ def layout_for(width: float, height: float) -> Layout:
                   inspector=(0, top + upper, half, lower), diagram=(half, top + upper, main - half, lower))
 
 
+def pane_layout(pane: str, width: float, height: float) -> Layout:
+    """One pane over the whole frame, no menu bar; the others get no room (the lesson
+    panel takes the controls' place)."""
+    field = {"scene": "scene", "image": "image", "tree": "diagram", "inspector": "inspector", "lesson": "controls"}
+    rects = dict.fromkeys(("scene", "image", "controls", "inspector", "diagram"), (0, 0, 0, 0))
+    rects[field[pane]] = (0, 0, width, height)
+    return Layout(**rects)
+
+
 class Viewer:
     """Draws ``state``: owns the GL side (a :class:`SceneRenderer` per GL context) and
     remembers which revision of each part of the state it last drew."""
 
-    def __init__(self, state: ViewerState, lesson=None):
+    def __init__(self, state: ViewerState, lesson=None, *, timing: bool = True, pane: str | None = None,
+                 expand: int | None = None):
+        if pane is not None and (pane not in PANES or (pane == "lesson" and lesson is None)):
+            shown = PANES if lesson is not None else PANES[:-1]
+            raise ValueError(f"pane must be one of {', '.join(shown)}, got {pane!r}")
         self.state = state
         self.lesson = lesson                     # lessons: a lessons.runner.LessonRun, or None
+        self.timing = timing                     # False (snapshots): no rays per second, no seconds left
+        self.pane = pane                         # None: the whole frame; else that pane alone
+        self.expand = expand                     # snapshots: this ray of the inspector is shown open
         self.markdown = lesson_panel.Markdown() if lesson is not None else None
         self._ctx = None
         self.renderer: SceneRenderer | None = None
@@ -102,19 +124,30 @@ class Viewer:
         fbo.clear(*BACKGROUND[state.theme])
         if state.blackout:
             return self._keys()
-        self.layout = layout_for(io.display_size.x, io.display_size.y)
+        size = io.display_size.x, io.display_size.y
+        self.layout = layout_for(*size) if self.pane is None else pane_layout(self.pane, *size)
+        shows = {"scene", "image", "tree", "inspector"} if self.pane is None else {self.pane}
         self._upload_image()
-        self._draw_scene(height, scale)
-        menus.menu_bar(state)
-        self._scene_pane()
-        self._image_pane()
+        if "scene" in shows:
+            self._draw_scene(height, scale)
+        if self.pane is None:
+            menus.menu_bar(state)
+        if "scene" in shows:
+            self._scene_pane()
+        if "image" in shows:
+            self._image_pane()
         controls = self.layout.controls
-        if self.lesson is not None:                  # lessons: the lesson panel above the controls
-            lesson_rect, controls = lesson_panel.split(controls)
-            lesson_panel.panel(self.lesson, lesson_rect, self.markdown)
-        panels.controls(state, controls)
-        tree_panels.inspector(state, self.layout.inspector)
-        tree_panels.diagram(state, self.layout.diagram)
+        if self.pane == "lesson":
+            lesson_panel.panel(self.lesson, controls, self.markdown)
+        elif self.pane is None:
+            if self.lesson is not None:              # lessons: the lesson panel above the controls
+                lesson_rect, controls = lesson_panel.split(controls)
+                lesson_panel.panel(self.lesson, lesson_rect, self.markdown)
+            panels.controls(state, controls)
+        if "inspector" in shows:
+            tree_panels.inspector(state, self.layout.inspector, self.expand)
+        if "tree" in shows:
+            tree_panels.diagram(state, self.layout.diagram)
         if state.show_help:
             menus.help_window()
         menus.open_dialog(state)
@@ -141,11 +174,9 @@ class Viewer:
             renderer.set_scene(state.scene)
         lesson = self.lesson
         if self._changed("frame", (state.frame_revision, lesson.revision if lesson else 0)):
-            frame, self.frame_labels = frame_lines(state.scene, state.radius, state.theme)
-            if lesson is not None:                   # lessons: the parts of the frame a step hides
-                frame, self.frame_labels = lesson.filter_frame(frame, self.frame_labels)
+            frame, self.frame_labels = frame_layer(state, lesson)   # lessons: less what a step hides
             renderer.set_lines("frame", frame)
-            positions, colors, self.marker_labels = lights_and_eye(state.scene, state.theme)
+            positions, colors, self.marker_labels = marker_layer(state)
             renderer.set_points("markers", positions, colors, 10.0)
         if self._changed("lines", state.lines_revision):
             renderer.set_lines("rays", state.ray_lines(), see_through=True)
@@ -153,10 +184,9 @@ class Viewer:
             renderer.set_lines("lesson", lesson_panel.lines(lesson, state.theme), see_through=True)   # lessons
         x, y, w, h = self.layout.scene
         viewport = (int(x * scale), int(height - (y + h) * scale), int(w * scale), int(h * scale))
-        orbit, radius = state.orbit, state.radius
-        self.view = orbit.view_matrix()
-        self.proj = orbit.projection_matrix(w / max(h, 1), 0.01 * radius, 50 * radius)
-        renderer.draw(viewport, self.view, self.proj, BACKGROUND[state.theme])
+        self.view, self.proj = matrices(state, self.layout.scene)
+        # Line widths are in points, as ImGui's are: a HiDPI (or --scale) frame draws them thicker.
+        renderer.draw(viewport, self.view, self.proj, BACKGROUND[state.theme], width_scale=scale)
 
     def _scene_pane(self) -> None:
         x, y, w, h = self.layout.scene
@@ -176,14 +206,13 @@ class Viewer:
                 self.state.pan_view(dx, dy, max(h, 1))
         if imgui.is_item_hovered() and io.mouse_wheel:
             self.state.zoom_view(io.mouse_wheel)
-        labels = self.frame_labels + self.marker_labels
-        if self.lesson is not None and "labels" in self.lesson.hidden:       # lessons: labels hidden
-            labels = []
+        labels = shown_labels(self.frame_labels + self.marker_labels, self.lesson)   # a lesson may hide them
         tree_panels.scene_labels(self.state, labels, self.view, self.proj, (x, y, w, h))
         if self.lesson is not None:                  # lessons: the step's labels and pointers
             lesson_panel.annotations(self.lesson, self.view, self.proj, (x, y, w, h))
-        imgui.set_cursor_pos((8, 6))
-        imgui.text_disabled("3D scene: drag to orbit, right-drag to pan, wheel to zoom; V: view from the eye")
+        if self.pane is None:                        # alone (a slide), the pane needs no how-to
+            imgui.set_cursor_pos((8, 6))
+            imgui.text_disabled("3D scene: drag to orbit, right-drag to pan, wheel to zoom; V: view from the eye")
         imgui.end()
 
     def _image_pane(self) -> None:
@@ -216,7 +245,7 @@ class Viewer:
             imgui.get_window_draw_list().add_rect((cx - half, cy - half), (cx + half, cy + half),
                                                   imgui.color_convert_float4_to_u32(imgui.ImVec4(1, 0.2, 0.6, 1)), 0.0, 2.0)
         imgui.set_cursor_screen_pos((origin.x, origin.y + pane[1] + 4))
-        panels.progress_line(state)
+        panels.progress_line(state, self.timing)
         imgui.end()
 
     def _keys(self):

@@ -110,14 +110,16 @@ def _material(state, name: str, m) -> None:
             state.set_material(name, f"{name} {key}", **{key: x})
 
 
-def progress_line(state) -> None:
-    """The image's progress bar, and the pixel on show (or the one being traced)."""
+def progress_line(state, timing: bool = True) -> None:
+    """The image's progress bar, and the pixel on show (or the one being traced); ``timing``
+    False (snapshots) leaves out the figures the clock decides (rays per second, seconds left)."""
     p = state.progressive.progress
     if getattr(p, "error", None):
         imgui.text_wrapped(f"tracer error: {p.error}")
         return
-    left = "done" if p.done else f"{p.seconds_left:.1f} s left" if p.seconds_left is not None else ""
-    overlay = f"{p.pass_name}  {100 * p.fraction:.0f}%  {p.rays_per_second / 1e6:.1f} Mrays/s  {left}"
+    left = "done" if p.done else f"{p.seconds_left:.1f} s left" if p.seconds_left is not None and timing else ""
+    rate = f"{p.rays_per_second / 1e6:.1f} Mrays/s  " if timing else ""
+    overlay = f"{p.pass_name}  {100 * p.fraction:.0f}%  {rate}{left}"
     if p.state == "starting":
         overlay = "loading the tracer (its first run on a machine compiles it: about 20 s)"
     imgui.progress_bar(p.fraction, imgui.ImVec2(-1, 0), overlay)

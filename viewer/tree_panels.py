@@ -74,7 +74,9 @@ def scene_labels(state, labels, view, proj, rect) -> None:
 
 # ---- the inspector -----------------------------------------------------------------------
 
-def inspector(state, rect) -> None:
+def inspector(state, rect, expand: int | None = None) -> None:
+    """The tree's rays, one line each, opening to its numbers and formulas; ``expand``
+    (snapshots): that ray is shown open, scrolled to the top of the list."""
     begin_panel("Inspector: the ray tree, number by number", rect)
     if state.tree is None:
         if state.tracing:
@@ -104,17 +106,20 @@ def inspector(state, rect) -> None:
     imgui.begin_child("rays")
     hovered = None
     for index, ray in enumerate(state.rays):
-        hovered = _ray_node(state, index, ray) or hovered
+        hovered = _ray_node(state, index, ray, index == expand) or hovered
     imgui.end_child()
     state.hover_ray(hovered)
     imgui.end()
 
 
-def _ray_node(state, index: int, ray) -> int | None:
+def _ray_node(state, index: int, ray, expand: bool = False) -> int | None:
     what = ray.hit.object_name if ray.hit else "sky"
     label = (f"{'  ' * min(ray.depth, 12)}{ray.kind}{' (TIR)' if ray.tir else ''} → {what}   w {num(ray.weight)}   "
              f"I {rgb(ray.color, 3)}###ray{index}")
     flags = imgui.TreeNodeFlags_.span_avail_width | (imgui.TreeNodeFlags_.selected if index == state.selected_ray else 0)
+    if expand:
+        imgui.set_scroll_here_y(0.0)
+        imgui.set_next_item_open(True)
     opened = imgui.tree_node_ex(label, flags)
     hovered = index if imgui.is_item_hovered() else None
     if imgui.is_item_clicked():

@@ -11,7 +11,8 @@ sky-coloured sheen.
 
 Lines (ray trees, the u, v, n frame, the window) and point markers are screen-space
 quads, one instance per segment: 10 000 segments are one draw call, widths are
-framebuffer pixels, dashes come from the distance along the segment in pixels. A
+framebuffer pixels times ``width_scale`` (the pixels per point of a HiDPI frame), dashes
+come from the distance along the segment in pixels, one dash unit a line width. A
 ``see_through`` layer is drawn as RayTree does: first without depth test at alpha
 0.3, then solid with depth test, so rays behind objects show dimmed.
 
@@ -78,14 +79,14 @@ in vec2 v_uv; out vec4 f_color;
 void main() { vec4 t = texture(image, v_uv); if (t.a < 0.01) discard; f_color = vec4(t.rgb, t.a * alpha); }
 """
 LINE_VS = """#version 330
-uniform mat4 view; uniform mat4 proj; uniform vec2 viewport_size; uniform float depth_bias;
+uniform mat4 view; uniform mat4 proj; uniform vec2 viewport_size; uniform float depth_bias; uniform float width_scale;
 in vec2 in_corner;                                   // (0 start | 1 end, −1 | +1 side)
 in vec3 in_start; in vec3 in_end; in vec4 in_color; in float in_dash; in float in_width;
 out vec4 v_color; noperspective out vec2 v_pos; flat out float v_len; flat out float v_half; flat out int v_dash;
 void main() {
     vec4 a = proj * view * vec4(in_start, 1.0), b = proj * view * vec4(in_end, 1.0);
     float da = a.z + a.w, db = b.z + b.w;            // > 0 in front of the near plane
-    v_color = in_color; v_dash = int(in_dash + 0.5); v_half = 0.5 * in_width;
+    v_color = in_color; v_dash = int(in_dash + 0.5); v_half = 0.5 * in_width * width_scale;
     if (da < 0.0 && db < 0.0) { gl_Position = vec4(0.0, 0.0, 2.0, 1.0); v_len = 0.0; v_pos = vec2(0.0); return; }
     if (da < 0.0) a = mix(a, b, da / (da - db));
     if (db < 0.0) b = mix(b, a, db / (db - da));
@@ -261,9 +262,10 @@ class SceneRenderer:
 
     # --- drawing ---------------------------------------------------------------------
 
-    def draw(self, viewport, view, proj, background=(0.11, 0.11, 0.13, 1.0)) -> None:
+    def draw(self, viewport, view, proj, background=(0.11, 0.11, 0.13, 1.0), width_scale: float = 1.0) -> None:
         """Draw into the bound framebuffer, only inside ``viewport`` = (x, y, w, h) in GL pixels
-        (bottom-left origin); ``background`` None keeps the colour there (depth is cleared)."""
+        (bottom-left origin); ``background`` None keeps the colour there (depth is cleared).
+        Line widths and marker sizes are multiplied by ``width_scale`` (pixels per point)."""
         ctx, fbo = self.ctx, self.ctx.fbo
         saved = fbo.viewport, fbo.scissor
         viewport = tuple(int(v) for v in viewport)
@@ -285,7 +287,7 @@ class SceneRenderer:
             self.window["texture"].use(0)
             _set(self.image_prog, image=0, alpha=1.0)
             self.window["vao"].render(moderngl.TRIANGLE_STRIP)
-        self._draw_overlays()
+        self._draw_overlays(width_scale)
         # Glass last, far to near, without writing depth: back faces, then front faces.
         glass = sorted((m for m in self.meshes if m["translucent"]), key=lambda m: -np.linalg.norm(m["center"] - eye))
         fbo.depth_mask = False
@@ -310,10 +312,10 @@ class SceneRenderer:
         _set(self.mesh_prog, **mesh["uniforms"])
         mesh["vao"].render(moderngl.TRIANGLES)
 
-    def _draw_overlays(self) -> None:
+    def _draw_overlays(self, width_scale: float) -> None:
         """Each layer: if see-through, once with no depth test at alpha 0.3; then solid."""
         ctx, prog = self.ctx, self.line_prog
-        _set(prog, depth_bias=LINE_DEPTH_BIAS)
+        _set(prog, depth_bias=LINE_DEPTH_BIAS, width_scale=float(width_scale))
         for layer in self.lines.values():
             passes = [(False, SEE_THROUGH_ALPHA)] if layer["see_through"] else []
             for depth_test, alpha in passes + [(True, 1.0)]:
