@@ -35,9 +35,9 @@ def snapshots(tmp_path_factory):
         pass                                          # skips unless EGL on llvmpipe works here
     out = tmp_path_factory.mktemp("snap")
     scene = tracer.load_scene()
-    plain, _ = take_snapshot(scene, out / "plain.png", (1600, 900))
-    picked, viewer = take_snapshot(scene, out / "picked.png", (1600, 900), pixel=(100, 150))
-    return plain, picked, viewer
+    plain = take_snapshot(scene, out / "plain.png", (1600, 900))
+    picked = take_snapshot(scene, out / "picked.png", (1600, 900), pixel=(100, 150))
+    return plain.rgb, picked.rgb, picked
 
 
 def test_the_snapshot_draws_the_scene_the_frame_and_the_filled_image(snapshots):
@@ -54,9 +54,9 @@ def test_the_snapshot_draws_the_scene_the_frame_and_the_filled_image(snapshots):
 
 
 def test_a_selected_pixel_draws_its_ray_tree_in_3d(snapshots):
-    plain, picked, viewer = snapshots
+    plain, picked, shot = snapshots
     lay = layout_for(1600, 900)
-    assert viewer.state.tree is not None and viewer.state.tree.pixel == (100, 150)
+    assert shot.tree is not None and shot.tree.pixel == (100, 150)
     before = colour_count(plain, lay.scene, PRIMARY)
     after = colour_count(picked, lay.scene, PRIMARY)
     assert after > before + 50, (before, after)           # the primary ray is drawn

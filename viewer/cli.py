@@ -8,6 +8,7 @@ GL, the window and the GUI are imported only inside the commands that draw, so
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 import time
@@ -100,57 +101,102 @@ def run_window(make_state, args, start=None, title: str = "raytree") -> int:
     return 0
 
 
+def _scale(text: str) -> float:
+    try:
+        scale = float(text)
+    except ValueError:
+        scale = float("nan")
+    if not 0.5 <= scale <= 4.0:
+        raise argparse.ArgumentTypeError(f"scale must be a number from 0.5 to 4, got '{text}'")
+    return scale
+
+
+def _parsed(parse):
+    def parse_arg(text: str):
+        try:
+            return parse(text)
+        except ValueError as error:
+            raise argparse.ArgumentTypeError(str(error).removeprefix("--view ").removeprefix("--expand ")) from None
+    return parse_arg
+
+
 def snapshot(argv: list[str]) -> int:
+    from viewer.snapshot import Options, parse_expand, parse_view  # noqa: PLC0415 -- imports no GL
+
     p = Parser(prog="raytree snapshot",
-                description="Offscreen (EGL) picture of the whole viewer frame, as PNG; no display needed. "
-                            "For a lesson: one PNG per step, each animation at its end.")
+               description="Offscreen (EGL) picture of the whole viewer frame, or of one pane, as PNG; no display "
+                           "needed. For a lesson: one PNG per step, each animation at its end. docs/cli.md")
     p.add_argument("scene", help="scene file (TOML), or a lesson (raytree lesson list)")
     p.add_argument("-o", "--output", required=True, help="folder for the PNG(s)")
     p.add_argument("--pixel", nargs=2, type=int, metavar=("I", "J"), help="select this pixel: its ray tree is drawn")
-    p.add_argument("--size", type=_size, default=(1600, 900), help="frame size WxH (default 1600x900)")
+    p.add_argument("--size", type=_size, default=(1600, 900), help="frame size WxH in pixels (default 1600x900)")
+    p.add_argument("--scale", type=_scale, default=1.0,
+                   help="text, panels and lines this many times bigger in the same --size (default 1; "
+                        "1.5 for a slide at 1920x1080)")
+    p.add_argument("--theme", choices=("dark", "light"), default="dark", help="light: the projector theme")
+    p.add_argument("--view", type=_parsed(parse_view), metavar="eye|YAW,PITCH[,DISTANCE]",
+                   help="the 3D pane from the lecture's eye, or from an observer at these angles (degrees; "
+                        "the start is 215,22) and distance (scene units; default: the whole scene in view)")
+    p.add_argument("--expand", type=_parsed(parse_expand), metavar="RAY",
+                   help="open this ray of the inspector, with its formulas: its number (0 is the primary ray) "
+                        "or its path, like primary/reflected (needs --pixel)")
+    p.add_argument("--pane", choices=("scene", "image", "tree", "inspector", "lesson"),
+                   help="this pane alone over the whole frame (lesson: a lesson's text)")
     p.add_argument("--step", type=int, help="a lesson's step K only (default: every step)")
     args = p.parse_args(argv)
+    if _points_too_small(args.size, args.scale):
+        w, h = args.size
+        raise UsageError(f"raytree snapshot: --size {w}x{h} at --scale {args.scale:g} lays out "
+                         f"{w / args.scale:.0f}x{h / args.scale:.0f} points; at least 320x240 are needed")
+    options = Options(size=args.size, scale=args.scale, theme=args.theme, pane=args.pane)
+    out = Path(args.output)
     if lesson_cli.names_a_lesson(args.scene):
         found = lesson_cli.open_lesson(args.scene, "raytree snapshot")
+        for flag, value in (("--pixel", args.pixel), ("--view", args.view), ("--expand", args.expand)):
+            if value is not None:
+                raise UsageError(f"raytree snapshot: {flag} is for a scene: each step of lesson {found.name} "
+                                 "sets its own pixel, view and rays (--size, --scale, --theme, --pane apply)")
         steps = [lesson_cli.check_step(found, args.step, "raytree snapshot")] if args.step else None
-        lesson_cli.snapshot_lesson(found, Path(args.output), args.size, steps)
+        lesson_cli.snapshot_lesson(found, out, steps=steps, options=options)
         return 0
+    if args.pane == "lesson":
+        raise UsageError("raytree snapshot: --pane lesson is for a lesson; a scene has scene, image, tree, inspector")
+    if args.expand is not None and args.pixel is None:
+        raise UsageError("raytree snapshot: --expand opens a ray of the selected pixel's tree: give --pixel I J too")
     scene = _scene(args.scene)
-    out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{Path(args.scene).stem}.png"
-    take_snapshot(scene, path, args.size, tuple(args.pixel) if args.pixel else None)
+    path = out / f"{Path(args.scene).stem}{'-' + args.pane if args.pane else ''}.png"
+    options = dataclasses.replace(options, pixel=tuple(args.pixel) if args.pixel else None,
+                                  view=args.view, expand=args.expand)
+    take_snapshot(scene, path, options=options)
     print(f"raytree: wrote {path}", file=sys.stderr)
     return 0
 
 
-def take_snapshot(scene: tracer.Scene, path, size=(1600, 900), pixel=None, view_from_eye: bool = False):
-    """Draw the viewer frame for ``scene`` into an EGL framebuffer, the image fully traced."""
-    from viewer.app import Viewer  # noqa: PLC0415
-    from viewer.gl.context import Offscreen  # noqa: PLC0415
-    from viewer.state import ViewerState  # noqa: PLC0415
+def _points_too_small(size, scale: float) -> bool:
+    return size[0] / scale < 320 or size[1] / scale < 240
 
-    if pixel is not None:
+
+def take_snapshot(scene: tracer.Scene, path, size=(1600, 900), pixel=None, options=None):
+    """Draw the viewer frame for ``scene`` into an EGL framebuffer, the image fully traced and
+    the pixel's tree arrived, and save it as PNG; ``options``: a ``viewer.snapshot.Options``
+    (else ``size`` and ``pixel``). Returns the ``viewer.snapshot.Shot``."""
+    from PIL import Image  # noqa: PLC0415
+
+    from viewer.snapshot import Options, snap_scene  # noqa: PLC0415
+
+    options = options or Options(size=size, pixel=None if pixel is None else tuple(pixel))
+    if options.pixel is not None:
         w, h = scene.image.width, scene.image.height
-        if not (0 <= pixel[0] < w and 0 <= pixel[1] < h):
-            raise UsageError(f"raytree snapshot: --pixel ({pixel[0]}, {pixel[1]}) is outside the {w}x{h} image")
-    with Offscreen(size) as target:
-        state = ViewerState(scene)
-        viewer = Viewer(state)
-        try:
-            if pixel is not None:
-                state.select_pixel(pixel)
-            if view_from_eye:
-                state.view_from_eye()
-            state.wait_image(timeout=600)
-            state.wait_idle(timeout=600)           # the pixel's tree, traced off the frame
-            for _ in range(3):                     # ImGui settles its layout in a frame or two
-                target.draw_frame(viewer.frame)
-            target.save_png(path)
-            return target.read_rgb(), viewer
-        finally:
-            viewer.close()
-            state.close()
+        i, j = options.pixel
+        if not (0 <= i < w and 0 <= j < h):
+            raise UsageError(f"raytree snapshot: --pixel ({i}, {j}) is outside the {w}x{h} image")
+    try:
+        shot = snap_scene(scene, options)
+    except ValueError as error:                # --expand names a ray the tree does not have
+        raise UsageError(f"raytree snapshot: {error}") from None
+    Image.fromarray(shot.rgb).save(path)
+    return shot
 
 
 VIEWER_COMMANDS = {"view": view, "snapshot": snapshot, "lesson": lesson_cli.lesson}

@@ -95,30 +95,20 @@ def settle(state, run, timeout: float = 600) -> None:
     state.wait_idle(timeout)
 
 
-def snapshot_lesson(found: Lesson, out: Path, size=(1600, 900), steps=None, tasks: bool = True) -> list[Path]:
-    """One PNG of the whole viewer frame per step (``steps``: some of them), through EGL; each
-    animation is shown at its end value."""
-    from viewer.app import Viewer  # noqa: PLC0415
-    from viewer.gl.context import Offscreen  # noqa: PLC0415
-    from viewer.state import ViewerState  # noqa: PLC0415
+def snapshot_lesson(found: Lesson, out: Path, size=(1600, 900), steps=None, tasks: bool = True,
+                    options=None) -> list[Path]:
+    """One PNG of the whole viewer frame (or of ``options.pane``) per step (``steps``: some of
+    them), through EGL; each animation is shown at its end value (``viewer.snapshot``)."""
+    from PIL import Image  # noqa: PLC0415
 
+    from viewer.snapshot import Options, snap_lesson  # noqa: PLC0415
+
+    options = options or Options(size=size)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    with Offscreen(size) as target:
-        state = ViewerState(found.scene_at(0))
-        run = LessonRun(found, state, tasks)
-        viewer = Viewer(state, run)
-        try:
-            for number in steps or range(1, len(found.steps) + 1):
-                run.go(number, animate=False)
-                settle(state, run)
-                for _ in range(3):                 # ImGui settles its layout, rich_md loads its fonts
-                    target.draw_frame(viewer.frame)
-                path = out / f"{found.name}-step{number:02d}.png"
-                target.save_png(path)
-                paths.append(path)
-                print(f"raytree: wrote {path}", file=sys.stderr)
-        finally:
-            viewer.close()
-            state.close()
+    for number, shot in snap_lesson(found, options, steps, tasks=tasks):
+        path = out / f"{found.name}-step{number:02d}{'-' + options.pane if options.pane else ''}.png"
+        Image.fromarray(shot.rgb).save(path)
+        paths.append(path)
+        print(f"raytree: wrote {path}", file=sys.stderr)
     return paths
