@@ -12,6 +12,17 @@ import pytest
 import tracer
 
 
+def pytest_addoption(parser):
+    parser.addoption("--update-snapshots", action="store_true", default=False,
+                     help="write the goldens of tests/snapshots anew (on purpose, never by default; the "
+                          "pixel goldens only on Mesa llvmpipe): docs/snapshots.md")
+
+
+@pytest.fixture(scope="session")
+def update_snapshots(request) -> bool:
+    return request.config.getoption("--update-snapshots")
+
+
 def make_scene(data: dict, name: str = "test.toml") -> tracer.Scene:
     return tracer.parse_scene(copy.deepcopy(data), name)
 
