@@ -4,8 +4,6 @@ what it refuses (docs/cli.md)."""
 from __future__ import annotations
 
 import dataclasses
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -25,9 +23,12 @@ def colour_count(rgb, rect, colour, tolerance=12) -> int:
     return int((np.abs(rgb[y:y + h, x:x + w].astype(int) - colour).max(axis=2) <= tolerance).sum())
 
 
-def raytree(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "viewer.cli", "snapshot", *args], capture_output=True, text=True,
-                          cwd=cwd)
+def raytree(capsys, *args) -> tuple[int, str]:
+    """`raytree snapshot ARGS` in this process: (exit status, stderr)."""
+    from viewer.cli import main
+
+    status = main(["snapshot", *args])
+    return status, capsys.readouterr().err
 
 
 @pytest.fixture(scope="module")
@@ -96,10 +97,11 @@ def test_scale_draws_bigger_text_and_thicker_lines_in_the_same_size(drawn):
     assert 1.8 < title_rows(trees[1]) / title_rows(trees[0]) < 2.2, [title_rows(t) for t in trees]
 
 
-def test_the_command_writes_one_pane_and_refuses_what_makes_no_sense(tmp_path, drawn):
-    run = raytree(str(tracer.DEFAULT_SCENE), "-o", str(tmp_path), "--size", "640x360", "--scale", "1.5",
-                  "--pixel", "100", "150", "--expand", "primary/transmitted", "--pane", "inspector", "--theme", "light")
-    assert run.returncode == 0, run.stderr
+def test_the_command_writes_one_pane_and_refuses_what_makes_no_sense(tmp_path, capsys, drawn):
+    status, err = raytree(capsys, str(tracer.DEFAULT_SCENE), "-o", str(tmp_path), "--size", "640x360", "--scale", "1.5",
+                          "--pixel", "100", "150", "--expand", "primary/transmitted", "--pane", "inspector",
+                          "--theme", "light")
+    assert status == 0, err
     assert check.read_png(tmp_path / "whitted-inspector.png").shape == (360, 640, 3)
     refusals = {
         ("--expand", "0"): "give --pixel I J too",
@@ -110,7 +112,7 @@ def test_the_command_writes_one_pane_and_refuses_what_makes_no_sense(tmp_path, d
         ("--pane", "lesson"): "--pane lesson is for a lesson",
     }
     for args, says in refusals.items():
-        bad = raytree(str(tracer.DEFAULT_SCENE), "-o", str(tmp_path), *args)
-        assert bad.returncode == 2 and says in bad.stderr and "Traceback" not in bad.stderr, (args, bad.stderr)
-    bad = raytree("07", "-o", str(tmp_path), "--view", "eye")
-    assert bad.returncode == 2 and "each step of lesson 07-shadows sets its own" in bad.stderr
+        status, err = raytree(capsys, str(tracer.DEFAULT_SCENE), "-o", str(tmp_path), *args)
+        assert status == 2 and says in err and len(err.strip().splitlines()) == 1, (args, err)
+    status, err = raytree(capsys, "07", "-o", str(tmp_path), "--view", "eye")
+    assert status == 2 and "each step of lesson 07-shadows sets its own" in err
