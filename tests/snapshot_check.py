@@ -113,8 +113,8 @@ def load_data(path: Path) -> dict:
 
 
 def save_data(path: Path, data: dict) -> bool:
-    """Write ``data`` unless the golden there already matches it (unchanged goldens keep
-    their bytes: npz files carry a time stamp). Returns whether it wrote."""
+    """Write ``data`` unless the golden there already matches it within the tolerances (a
+    golden that still passes keeps its bytes). Returns whether it wrote."""
     if path.exists() and not compare_data(data, load_data(path)):
         return False
     path.parent.mkdir(parents=True, exist_ok=True)
