@@ -75,7 +75,9 @@ def scene_labels(state, labels, view, proj, rect) -> None:
 
 # ---- the inspector -----------------------------------------------------------------------
 
-def inspector(state, rect) -> None:
+def inspector(state, rect, expand: int | None = None) -> None:
+    """The tree's rays, one line each, opening to its numbers and formulas; ``expand``
+    (snapshots): that ray is shown open, scrolled to the top of the list."""
     begin_panel("Inspector: the ray tree, number by number", rect)
     if state.tree is None:
         if state.tracing:
@@ -109,15 +111,16 @@ def inspector(state, rect) -> None:
     if state.tree.truncated:
         imgui.text_colored(imgui.ImVec4(1, 0.6, 0.2, 1), "recording stopped at the ray cap")
     imgui.begin_child("rays", (0, 0), 0, imgui.WindowFlags_.horizontal_scrollbar)   # long rows scroll, never cut
-    hovered = _ray_list(state)
+    hovered = _ray_list(state, expand)
     imgui.end_child()
     state.hover_ray(hovered)
     imgui.end()
 
 
-def _ray_list(state) -> int | None:
+def _ray_list(state, expand: int | None = None) -> int | None:
     """The rays as tree nodes. A closed row out of sight is only counted, and its height
-    left blank: a deep glass tree has thousands of rows, too many to draw every frame."""
+    left blank: a deep glass tree has thousands of rows, too many to draw every frame.
+    Ray ``expand`` is drawn open, scrolled to the top (a snapshot's --expand)."""
     storage = imgui.get_state_storage()
     row = imgui.get_text_line_height_with_spacing()          # a closed, unframed tree node
     spacing = imgui.get_style().item_spacing.y
@@ -126,24 +129,28 @@ def _ray_list(state) -> int | None:
     hovered, skipped = None, 0
     for index, ray in enumerate(state.rays):
         y = imgui.get_cursor_pos_y() + skipped * row
-        if (y + row < top or y > bottom) and not storage.get_int(imgui.get_id(f"###ray{index}"), 0):
+        if (index != expand and (y + row < top or y > bottom)
+                and not storage.get_int(imgui.get_id(f"###ray{index}"), 0)):
             skipped += 1
             continue
         if skipped:
             imgui.dummy((1.0, skipped * row - spacing))
             skipped = 0
-        over = _ray_node(state, index, ray)
+        over = _ray_node(state, index, ray, index == expand)
         hovered = over if over is not None else hovered
     if skipped:
         imgui.dummy((1.0, skipped * row - spacing))
     return hovered
 
 
-def _ray_node(state, index: int, ray) -> int | None:
+def _ray_node(state, index: int, ray, expand: bool = False) -> int | None:
     what = ray.hit.object_name if ray.hit else "sky"
     label = (f"{'  ' * min(ray.depth, 12)}{ray.kind}{' (TIR)' if ray.tir else ''} → {what}   w {num(ray.weight)}   "
              f"I {rgb(ray.color, 3)}###ray{index}")
     flags = imgui.TreeNodeFlags_.span_avail_width | (imgui.TreeNodeFlags_.selected if index == state.selected_ray else 0)
+    if expand:
+        imgui.set_scroll_here_y(0.0)
+        imgui.set_next_item_open(True)
     opened = imgui.tree_node_ex(label, flags)
     hovered = index if imgui.is_item_hovered() else None
     if imgui.is_item_clicked():
