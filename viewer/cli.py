@@ -153,8 +153,15 @@ def take_snapshot(scene: tracer.Scene, path, size=(1600, 900), pixel=None, view_
             state.close()
 
 
-VIEWER_COMMANDS = {"view": view, "snapshot": snapshot, "lesson": lesson_cli.lesson}
-NOT_YET = {"bench": "the speed-against-error report"}
+def bench(argv: list[str]) -> int:
+    """``raytree bench``: the benchmark report (benchmarks/run.py); it loads no GL."""
+    from benchmarks.run import main as bench_main  # noqa: PLC0415 -- matplotlib and peers only here
+
+    return bench_main(argv)
+
+
+VIEWER_COMMANDS = {"view": view, "snapshot": snapshot, "lesson": lesson_cli.lesson, "bench": bench}
+NOT_YET: dict[str, str] = {}
 
 
 def _help() -> str:
@@ -166,6 +173,7 @@ def _help() -> str:
     sub.add_parser("snapshot", help="offscreen (EGL) pictures of the viewer frame", add_help=False)
     tracer_cli.add_commands(sub)
     sub.add_parser("lesson", help="list the scripted lessons, or play one in the viewer", add_help=False)
+    sub.add_parser("bench", help="the speed-against-error report (Markdown and plots)", add_help=False)
     for name, text in NOT_YET.items():
         sub.add_parser(name, help=f"{text} (not part of this installation yet)", add_help=False)
     return top.format_help()
@@ -190,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _unknown(name: str) -> int:
-    commands = ["view", "snapshot", *tracer_cli.COMMANDS, "lesson", *NOT_YET]
+    commands = ["view", "snapshot", *tracer_cli.COMMANDS, "lesson", "bench", *NOT_YET]
     raise UsageError(f"raytree: unknown command '{name}'{did_you_mean(name, commands)}; "
                      f"commands: {', '.join(commands)} (see raytree --help)")
 
