@@ -38,8 +38,8 @@ def error_against_time(results: list[dict], path: Path) -> Path:
         for tag, r in (("live", result["advice"]["live"]), ("final", result["advice"]["final"])):
             ax.annotate(f"{tag}: {r['label']}", (r["seconds"], max(r["rmse"], 1e-7)), fontsize=7,
                         xytext=(6, 6 if tag == "live" else -12), textcoords="offset points")
-        floor = result["reference"].self_check["rmse"]
-        ax.axhline(floor, color="grey", ls=":", lw=1, label="reference, ¼ of its samples")
+        floor = result["reference"].self_check["rmse"] / 2
+        ax.axhline(floor, color="grey", ls=":", lw=1, label="the reference's own error (est.)")
         ax.axhline(STEP, color="grey", ls="--", lw=0.8, label="1/255")
         ax.set_xscale("log")
         ax.set_yscale("log")
@@ -60,7 +60,8 @@ def error_maps(result: dict, path: Path) -> Path:
     """The reference, then each chosen setting's per-pixel error (worst channel, displayed
     values), on one colour scale from 0 to 8/255."""
     maps = result["maps"]
-    fig, axes = plt.subplots(1, len(maps) + 1, figsize=(3.3 * (len(maps) + 1), 3.0), squeeze=False)
+    fig, axes = plt.subplots(1, len(maps) + 1, figsize=(2.9 * (len(maps) + 1) + 0.8, 2.6), squeeze=False,
+                             layout="constrained")
     gamma = result["gamma"]
     axes[0, 0].imshow(shown(result["reference"].image, gamma))
     axes[0, 0].set_title("reference", fontsize=8)
@@ -73,7 +74,7 @@ def error_maps(result: dict, path: Path) -> Path:
         ax.set_xticks([])
         ax.set_yticks([])
     if image is not None:
-        fig.colorbar(image, ax=list(axes.flat), shrink=0.8, label="|error|, 0 to 8/255")
+        fig.colorbar(image, ax=list(axes.flat), shrink=0.8, label="|error| (up to 8/255)")
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
@@ -93,6 +94,12 @@ def scaling(measurements: list[dict], path: Path) -> Path:
         grid = np.geomspace(xs.min(), xs.max(), 50)
         ax.plot(grid, np.exp(np.polyval(fit, np.log(grid))), "--", color="#D55E00",
                 label=f"slope {m['slope']:.2f}")
+        if m.get("slope_upper") is not None:
+            upper = len(xs) // 2
+            fit = np.polyfit(np.log(xs[upper:]), np.log(ys[upper:]), 1)
+            grid = np.geomspace(xs[upper], xs.max(), 20)
+            ax.plot(grid, np.exp(np.polyval(fit, np.log(grid))), ":", color="black",
+                    label=f"larger half, slope {m['slope_upper']:.2f}")
         if m.get("pack_slope") is not None:
             packs = np.array([p["pack_seconds"] for p in m["points"]])
             ax.plot(xs, packs, "s", color="#009E73", ms=3, label=f"hierarchy build, slope {m['pack_slope']:.2f}")

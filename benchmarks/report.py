@@ -91,11 +91,14 @@ def sweep_section(r: dict, out: Path) -> list[str]:
     lines = ["## Speed against error", "",
              "Each setting's image against a converged reference of the same scene and size: many jittered "
              "samples (another seed than any swept setting), the depth past which the image stops changing "
-             "(the first D of 16, 32, … whose image is within 1/4 of an 8-bit step of the one at 2D), no "
-             "threshold. Errors are on displayed values (clamped to [0, 1], the scene's gamma): RMSE over all "
+             "(the first D of 16, 32, … whose 1-sample image is within 1/4 of an 8-bit step of the one at 2D, "
+             "or whose weights bound what lies deeper below that), no threshold. Errors are on displayed values (clamped to [0, 1], the scene's gamma): RMSE over all "
              "channels, the largest error, and the share of pixels whose worst channel is off by more than "
              "1/255. Times are the kernel's tracing only, medians of at least "
-             f"{cfg.repeats} runs interleaved over the settings. Sweeps: samples ({', '.join(map(str, cfg.spps))}; "
+             f"{cfg.repeats} runs interleaved over the settings; on a busy machine a time under about "
+             f"{max(1.0, 2 * r['parallel']['launch_ms']):.0f} ms is mostly the wait for a second core (the "
+             "parallel check above). A setting's pass at the viewer's 640×480 is estimated from its rays per "
+             "pixel at the scene's best measured rate. Sweeps: samples ({', '.join(map(str, cfg.spps))}; "
              f"grid and jitter) at the scene's depth; max_depth {min(cfg.depths)}..{max(cfg.depths)} at 1 sample; "
              f"min_contribution {', '.join(f'{c:g}' for c in cfg.thresholds)} at depth {max(cfg.depths)}"
              + ("; and samples × depth × threshold crossed" if cfg.cross else "") + ".", "",
@@ -112,9 +115,10 @@ def sweep_section(r: dict, out: Path) -> list[str]:
                      if ref.depth_change is not None else
                      f"what rays deeper than max_depth {ref.setting.max_depth} could add is at most {bound} "
                      "(the weights' bound), so no deeper image was traced; ")
-                  + f"a quarter of its samples is RMSE "
-                  f"{ref.self_check['rmse']:.4f} from it ({ref.self_check['share_off']:.1%} of pixels off), so "
-                  "errors near that are the reference's own noise. "
+                  + f"the same with a quarter of its samples is RMSE "
+                  f"{ref.self_check['rmse']:.4f} from it ({ref.self_check['share_off']:.1%} of pixels off), so the "
+                  f"reference's own error is about a third to a half of that (≈{ref.self_check['rmse'] / 2:.4f}, "
+                  "the dotted line of the plot): errors near it are the reference's noise, not the setting's. "
                   f"Packing (the mesh's hierarchy included): {_s(s['pack_seconds'])}. Load: {s['load'].summary()}.", ""]
         rows = [[_setting(x), f"{_s(x['seconds'])} ±{x['spread'] / 2:.0%}", f"{x['rays']:,}", f"{x['mrays_per_s']:.1f}",
                  f"{x['rmse']:.4f}", f"{x['max_abs']:.3f}", f"{x['share_off']:.1%}"]
@@ -181,8 +185,19 @@ def scaling_section(r: dict, out: Path) -> list[str]:
 
 def not_measured() -> list[str]:
     return ["## Not in this report", "",
-            "- A float32 kernel (issue 12's precision part): not written yet; every figure here is float64.",
+            "- A float32 kernel (issue 12's precision part): not written. Each shape's kernel code "
+            "(tracer/shapes/) computes with float64 literals, and the robustness rules' bounds (the offset "
+            "scale 1e-11, the stable quadratic, the watertight test) are float64's; a float32 variant needs "
+            "them made generic in the type first. Every figure here is float64.",
             "- The viewer's live side (a plot of the image's change per pass): not part of `raytree bench`.", ""]
+
+
+def default_advice(r: dict) -> str:
+    """The one line for the default scene (the first one swept)."""
+    s = r["sweeps"][0]
+    a = s["advice"]
+    return (f"For the default scene, use **{a['live']['label']}** live and **{a['final']['label']}** for a "
+            f"final picture (measured in this run: see What to use).")
 
 
 def write(r: dict, out: Path) -> str:
@@ -193,7 +208,7 @@ def write(r: dict, out: Path) -> str:
              f"Headline: the kernel traced **{head['rays'] / head['kernel'].median / 1e6:.1f} Mrays/s**, "
              f"**{head['ratio']:.1f}×** the numpy peer in the same run, on {r['machine']['cpu']} "
              f"({r['machine']['cores_usable']} cores) with {r['load'].summary()}"
-             + (" — **other work was running**" if r["load"].busy else "") + ".", "",
+             + (" — **other work was running**" if r["load"].busy else "") + ". " + default_advice(r), "",
              *machine_section(r), *headline_section(r), *sweep_section(r, out), *casting_section(r),
              *scaling_section(r, out), *not_measured()]
     text = "\n".join(lines)
@@ -203,6 +218,7 @@ def write(r: dict, out: Path) -> str:
 
 def summary(r: dict) -> str:
     """What the command prints: the headline, the advice and the peers, as Markdown."""
-    return "\n".join([*headline_section(r), "### What to use", "", *[f"- {advice_line(s)}" for s in r["sweeps"]],
+    return "\n".join([*headline_section(r), "### What to use", "", default_advice(r), "",
+                      *[f"- {advice_line(s)}" for s in r["sweeps"]],
                       "", *casting_section(r), f"Machine: {r['machine']['cpu']}, {r['load'].summary()}"
                       + ("; **other work was running**" if r["load"].busy else "") + "."])
