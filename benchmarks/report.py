@@ -98,7 +98,7 @@ def sweep_section(r: dict, out: Path) -> list[str]:
              f"{cfg.repeats} runs interleaved over the settings; on a busy machine a time under about "
              f"{max(1.0, 2 * r['parallel']['launch_ms']):.0f} ms is mostly the wait for a second core (the "
              "parallel check above). A setting's pass at the viewer's 640×480 is estimated from its rays per "
-             "pixel at the scene's best measured rate. Sweeps: samples ({', '.join(map(str, cfg.spps))}; "
+             f"pixel at the scene's best measured rate. Sweeps: samples ({', '.join(map(str, cfg.spps))}; "
              f"grid and jitter) at the scene's depth; max_depth {min(cfg.depths)}..{max(cfg.depths)} at 1 sample; "
              f"min_contribution {', '.join(f'{c:g}' for c in cfg.thresholds)} at depth {max(cfg.depths)}"
              + ("; and samples × depth × threshold crossed" if cfg.cross else "") + ".", "",

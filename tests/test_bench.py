@@ -13,7 +13,7 @@ import pytest
 from PIL import Image
 
 import tracer
-from benchmarks import errors, run, scaling, sweep
+from benchmarks import run, scaling, sweep
 from benchmarks.machine import LoadMeter, Timing
 from benchmarks.errors import STEP, image_error, pareto_front, recommend, truncation_bound
 
@@ -166,6 +166,7 @@ TINY = dataclasses.replace(
 def test_the_bench_runs_end_to_end_and_writes_its_report(tmp_path, capsys):
     results = run.run(TINY, tmp_path, log=lambda message: None)
     report = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert "{" not in report and "}" not in report          # every figure formatted in
     for heading in ("## Machine and load", "## Headline", "## Speed against error", "### What to use",
                     "## Ray casting against Embree and Mitsuba 3", "## Scaling"):
         assert heading in report
