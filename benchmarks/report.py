@@ -95,9 +95,9 @@ def sweep_section(r: dict, out: Path) -> list[str]:
              "or whose weights bound what lies deeper below that), no threshold. Errors are on displayed values (clamped to [0, 1], the scene's gamma): RMSE over all "
              "channels, the largest error, and the share of pixels whose worst channel is off by more than "
              "1/255. Times are the kernel's tracing only, medians of at least "
-             f"{cfg.repeats} runs interleaved over the settings; on a busy machine a time under about "
-             f"{max(1.0, 2 * r['parallel']['launch_ms']):.0f} ms is mostly the wait for a second core (the "
-             "parallel check above). A setting's pass at the viewer's 640×480 is estimated from its rays per "
+             f"{cfg.repeats} runs interleaved over the settings (more for short ones). On a busy machine the "
+             "short times scatter most: a kernel thread that waits for a core waits a scheduler slice, several "
+             "milliseconds (the spread column, and the parallel check above). A setting's pass at the viewer's 640×480 is estimated from its rays per "
              f"pixel at the scene's best measured rate. Sweeps: samples ({', '.join(map(str, cfg.spps))}; "
              f"grid and jitter) at the scene's depth; max_depth {min(cfg.depths)}..{max(cfg.depths)} at 1 sample; "
              f"min_contribution {', '.join(f'{c:g}' for c in cfg.thresholds)} at depth {max(cfg.depths)}"
@@ -174,7 +174,7 @@ def scaling_section(r: dict, out: Path) -> list[str]:
     name = plots.scaling(r["scaling"], out / "scaling.png").name
     cfg = r["config"]
     return ["## Scaling", "",
-            f"Tracing time (median of {cfg.repeats}) against each quantity, the rest fixed: the Whitted scene's "
+            f"Tracing time (median of {cfg.repeats} or more) against each quantity, the rest fixed: the Whitted scene's "
             f"width (4:3); seeded clouds of spheres, a generated torus mesh and the Whitted scene with its light "
             f"split into n, each at {cfg.scaling_width}×{cfg.scaling_height}, 1 sample. The slope of log time "
             "against log size: 1 is linear, 0 flat; over all points and over the larger half (where fixed "

@@ -41,8 +41,8 @@ class Config:
     cast: tuple = (640, 480)
     external_peers: bool = True
     compile_cold: bool = True
-    scaling_width: int = 256
-    scaling_height: int = 192
+    scaling_width: int = 320
+    scaling_height: int = 240
     scaling_widths: tuple = (64, 128, 256, 512, 1024)
     scaling_spheres: tuple = (1, 3, 10, 30, 100, 300, 1000)
     scaling_triangles: tuple = (1_000, 4_000, 16_000, 64_000, 256_000, 1_000_000)

@@ -15,7 +15,7 @@ import numpy as np
 
 import tracer
 from benchmarks.machine import Timing
-from benchmarks.sweep import SceneTracer, Setting
+from benchmarks.sweep import MAX_REPEATS, MIN_SECONDS, SceneTracer, Setting
 from tracer.shapes.mesh import Mesh
 
 CAMERA = {"vrp": [0.0, 0.0, 0.0], "vpn": [0.0, 0.0, 1.0], "up": [0.0, 1.0, 0.0],
@@ -80,8 +80,9 @@ def slope(xs, ys) -> float:
 
 
 def measure(kind: str, sizes, make, width: int, height: int, repeats: int, x_of=None, fit_pack=False) -> dict:
-    """Time ``make(n, width, height)`` traced at each n (median of ``repeats``, compile and
-    packing off the clock; packing, i.e. a mesh's hierarchy, timed once beside it).
+    """Time ``make(n, width, height)`` traced at each n: the median of ``repeats`` runs, more
+    for short ones as in the sweep; compile and packing off the clock, packing (a mesh's
+    hierarchy) timed once beside it.
     ``x_of(scene, n)`` is what the slope is fitted against (n itself by default)."""
     points = []
     for n in sizes:
@@ -89,7 +90,7 @@ def measure(kind: str, sizes, make, width: int, height: int, repeats: int, x_of=
         tr = SceneTracer(scene, scene.image.width, scene.image.height)
         setting = Setting(spp=1, max_depth=scene.render.max_depth)
         timing = Timing()
-        for _ in range(repeats):
+        while len(timing.runs) < repeats or (sum(timing.runs) < MIN_SECONDS and len(timing.runs) < MAX_REPEATS):
             _, rays, seconds = tr.render(setting)
             timing.runs.append(seconds)
         points.append({"n": n, "x": x_of(scene, n) if x_of else n, "timing": timing, "rays": rays,
