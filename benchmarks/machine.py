@@ -137,8 +137,3 @@ class Timing:
     def text(self, digits: int = 3) -> str:
         return f"{self.median:.{digits}g} s (±{self.spread / 2:.0%})"
 
-
-def timed(fn) -> tuple[float, object]:
-    start = time.perf_counter()
-    result = fn()
-    return time.perf_counter() - start, result
