@@ -1,5 +1,5 @@
-"""The lecture's slides by number, as /work/shared/lecture.md lists them: a lesson step names
-the slide it belongs to, and the panel shows "Slide 18: Reflected ray"."""
+"""The lecture's slides by number (docs/lessons.md lists them for teachers): a lesson step
+names the slide it belongs to, and the panel shows "Slide 18: Reflected ray"."""
 
 SLIDES = {
     1: "Implementation issues", 2: "View coordinate system", 3: "View plane: normal direction",

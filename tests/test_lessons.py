@@ -353,3 +353,11 @@ def test_the_example_of_docs_lessons_md_plays_and_its_tasks_check(tmp_path):
             test_every_task_is_right_by_its_answer_and_wrong_by_a_near_miss(lesson.name, step.number)
     finally:
         del LESSONS[lesson.name]
+
+
+def test_the_docs_list_every_slide_as_the_lessons_name_it():
+    from lessons.slides import SLIDES
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "lessons.md").read_text()
+    for number, title in SLIDES.items():
+        assert f"| {number} | {title} |" in text, number
