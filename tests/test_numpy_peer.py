@@ -10,42 +10,14 @@ import pytest
 
 import tracer
 
+from conftest import MIXED
+
 _PEER = Path(__file__).resolve().parents[1] / "benchmarks" / "numpy_peer.py"
 _spec = importlib.util.spec_from_file_location("numpy_peer", _PEER)
 numpy_peer = importlib.util.module_from_spec(_spec)
 sys.modules["numpy_peer"] = numpy_peer  # its dataclass needs its module registered
 _spec.loader.exec_module(numpy_peer)
 
-#: A mesh (a tetrahedron), a sphere scaled non-uniformly and rotated, a checkered plane,
-#: a glass box (kt > 0, ior 1.5: refraction, TIR, shadows through glass) and two lights.
-MIXED = {
-    "camera": {"vrp": [0.0, 0.8, 0.0], "vpn": [0.1, -0.25, 1.0], "up": [0.0, 1.0, 0.0],
-               "window": [-2.0, 2.0, -1.5, 1.5], "eye": [0.0, 0.0, -5.0]},
-    "image": {"width": 64, "height": 48},
-    "render": {"max_depth": 6, "background": [0.2, 0.3, 0.5], "ambient": [0.8, 0.8, 0.8]},
-    "light": [{"position": [-4.0, 6.0, -3.0], "intensity": [0.8, 0.8, 0.7]},
-              {"position": [3.0, 2.5, -1.0], "intensity": [0.3, 0.35, 0.4]}],
-    "material": {
-        "floor": {"color": [0.8, 0.8, 0.8], "checker": {"color2": [0.1, 0.2, 0.6], "size": 0.5},
-                  "kd": 0.5, "kr": 0.2},
-        "glass": {"color": [0.9, 1.0, 0.9], "ka": 0.0, "kd": 0.05, "ks": 0.05, "shininess": 100,
-                  "kr": 0.1, "kt": 0.8, "ior": 1.5},
-        "mirror": {"color": [0.9, 0.6, 0.3], "kd": 0.2, "ks": 0.2, "kr": 0.5, "shininess": 20},
-        "matte": {"color": [0.3, 0.9, 0.4], "ka": 0.2, "kd": 0.8, "ks": 0.0},
-    },
-    "object": [
-        {"shape": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 1.0, 0.0], "material": "floor"},
-        {"shape": "box", "min": [-0.6, 0.0, 2.0], "max": [0.4, 1.2, 2.8], "material": "glass"},
-        {"shape": "sphere", "center": [0.0, 0.0, 0.0], "radius": 1.0, "material": "mirror",
-         "transform": {"scale": [0.9, 0.5, 0.6], "rotate": {"axis": [1.0, 1.0, 0.0], "degrees": 35.0},
-                       "translate": [1.5, 0.7, 4.0]}},
-        {"shape": "mesh", "material": "matte",
-         "vertices": [[-2.2, 0.0, 3.5], [-1.0, 0.0, 3.2], [-1.6, 0.0, 4.4], [-1.6, 1.4, 3.7]],
-         "faces": [[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]]},
-        {"shape": "triangle", "vertices": [[-0.5, 0.3, 6.0], [1.0, 0.3, 6.5], [0.2, 2.0, 6.2]],
-         "material": "mirror"},
-    ],
-}
 
 
 def _assert_agree(scene):

@@ -3,9 +3,10 @@ tracer.reference (plain Python, the slides' recursion) against the numba kernel,
 image and ray trees, to 1e-12, on the Whitted scene, a mixed scene and hard cases.
 ``pytest -s`` prints the largest difference of each scene."""
 
+import copy
 import subprocess
-from types import SimpleNamespace
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ import pytest
 import tracer
 from tracer import reference
 
-from conftest import AXIS_CAMERA, make_scene
+from conftest import AXIS_CAMERA, MIXED, make_scene
 
 TOLERANCE = 1e-12
 
@@ -93,43 +94,24 @@ def test_the_whitted_scene(whitted, variant):
 
 # --- every shape, transforms, glass, two lights ----------------------------------------
 
-MIXED = {
-    "camera": {"vrp": [0.0, 0.8, 0.0], "vpn": [0.1, -0.25, 1.0], "window": [-2.0, 2.0, -1.5, 1.5],
-               "eye": [0.0, 0.0, -5.0]},
-    "image": {"width": 20, "height": 15},
-    "render": {"max_depth": 6, "background": [0.2, 0.3, 0.5], "ambient": [0.8, 0.8, 0.8]},
-    "light": [{"position": [-4.0, 6.0, -3.0], "intensity": [0.8, 0.8, 0.7]},
-              {"position": [3.0, 2.5, -1.0], "intensity": [0.3, 0.35, 0.4]}],
-    "material": {
-        "floor": {"color": [0.8, 0.8, 0.8], "checker": {"color2": [0.1, 0.2, 0.6], "size": 0.5},
-                  "kd": 0.5, "kr": 0.2},
-        "glass": {"color": [0.9, 1.0, 0.9], "ka": 0.0, "kd": 0.05, "ks": 0.05, "shininess": 100,
-                  "kr": 0.1, "kt": 0.8, "ior": 1.5},
-        "mirror": {"color": [0.9, 0.6, 0.3], "kd": 0.2, "ks": 0.2, "kr": 0.5, "shininess": 20},
-        "matte": {"color": [0.3, 0.9, 0.4], "ka": 0.2, "kd": 0.8, "ks": 0.0},
-        "shiny": {"color": [0.8, 0.3, 0.3], "kd": 0.6, "ks": 0.4, "shininess": 10.5},
-    },
-    "object": [
-        {"shape": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 1.0, 0.0], "material": "floor"},
-        {"shape": "box", "min": [-0.6, 0.0, 2.0], "max": [0.4, 1.2, 2.8], "material": "glass"},
-        {"shape": "box", "min": [1.6, 0.0, 6.0], "max": [2.6, 0.8, 6.6], "material": "shiny"},
-        {"shape": "sphere", "center": [0.0, 0.0, 0.0], "radius": 1.0, "material": "mirror",
-         "transform": {"scale": [0.9, 0.5, 0.6], "rotate": {"axis": [1.0, 1.0, 0.0], "degrees": 35.0},
-                       "translate": [1.5, 0.7, 4.0]}},
-        {"shape": "mesh", "material": "matte",
-         "vertices": [[-2.2, 0.0, 3.5], [-1.0, 0.0, 3.2], [-1.6, 0.0, 4.4], [-1.6, 1.4, 3.7]],
-         "faces": [[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]]},
-        {"shape": "triangle", "vertices": [[-0.5, 0.3, 6.0], [1.0, 0.3, 6.5], [0.2, 2.0, 6.2]],
-         "material": "mirror"},
-        {"shape": "cylinder", "base": [0.0, 0.0, 0.0], "top": [0.0, 1.0, 0.0], "radius": 0.5, "material": "glass",
-         "transform": {"scale": [1.0, 1.3, 0.6], "rotate": {"axis": [0.0, 0.0, 1.0], "degrees": -20.0},
-                       "translate": [-1.2, 0.0, 1.6]}},
-    ],
-}
+def _mixed() -> dict:
+    """The numpy peer's mixed scene (conftest.MIXED), small, with an opaque shiny box and a
+    transformed glass cylinder added: every shape."""
+    data = copy.deepcopy(MIXED)
+    data["image"] = {"width": 20, "height": 15}
+    data["material"]["shiny"] = {"color": [0.8, 0.3, 0.3], "kd": 0.6, "ks": 0.4, "shininess": 10.5}
+    data["object"].insert(2, {"shape": "box", "min": [1.6, 0.0, 6.0], "max": [2.6, 0.8, 6.6], "material": "shiny"})
+    data["object"].append({
+        "shape": "cylinder", "base": [0.0, 0.0, 0.0], "top": [0.0, 1.0, 0.0], "radius": 0.5, "material": "glass",
+        "transform": {"scale": [1.0, 1.3, 0.6], "rotate": {"axis": [0.0, 0.0, 1.0], "degrees": -20.0},
+                      "translate": [-1.2, 0.0, 1.6]}})
+    return data
+
+
 
 
 def test_a_mixed_scene_with_every_shape_a_transform_glass_and_two_lights():
-    seen = assert_same(make_scene(MIXED), label="mixed")
+    seen = assert_same(make_scene(_mixed()), label="mixed")
     assert {"reflected", "transmitted", "tir", "leaving", "through glass", "shadowed"} <= seen
 
 
