@@ -2,9 +2,14 @@
 
 import contextlib
 import copy
+import io
+import json
 import os
 import shutil
+import signal
 import subprocess
+import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -75,6 +80,45 @@ MIXED = {
          "material": "mirror"},
     ],
 }
+
+
+@contextlib.contextmanager
+def within(seconds: float):
+    """Fail instead of hanging: SIGALRM interrupts a blocking call (a FIFO's open, a read)."""
+    def alarm(signum, frame):
+        raise TimeoutError(f"no answer within {seconds} s")
+    previous = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def run_raytree(argv, seconds: float = 60) -> tuple[int, str, str]:
+    """``raytree ARGV`` in this process, as the command line runs it: (exit status, stdout,
+    stderr). A numpy RuntimeWarning fails, and so does a call still running after ``seconds``."""
+    import viewer.cli
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), warnings.catch_warnings(), within(seconds):
+        warnings.simplefilter("error", RuntimeWarning)
+        status = viewer.cli.main([str(a) for a in argv])
+    return status, out.getvalue(), err.getvalue()
+
+
+def strict_json(text: str):
+    """json.loads that refuses NaN and Infinity, which are not JSON. A tree thousands of
+    levels deep needs a deeper recursion limit to be read by json, as by any reader."""
+    def no_constant(name):
+        raise ValueError(f"{name} is not JSON")
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(limit, 3 * text.count('"children"') + 1000))
+    try:
+        return json.loads(text, parse_constant=no_constant)
+    finally:
+        sys.setrecursionlimit(limit)
 
 
 @pytest.fixture

@@ -7,21 +7,17 @@ warning, a hang, or a non-JSON ``inspect --json``. The limits are in tracer/limi
 and docs/scene-format.md (Limits).
 """
 
-import contextlib
-import io
-import json
 import math
 import os
-import signal
 import sys
-import warnings
 
 import numpy as np
 import pytest
 
 import tracer
-import viewer.cli
 from tracer import limits
+
+from conftest import run_raytree, strict_json
 
 HEAD = "[camera]\nwindow = [-1, 1, -1, 1]\n[image]\nwidth = 3\nheight = 3\n"
 LIGHT = "[[light]]\nposition = [2, 2, -3]\n"
@@ -29,27 +25,9 @@ BALL = '[[object]]\nshape = "sphere"\ncenter = [0, 0, 3]\n'
 SCENE = HEAD + LIGHT + BALL
 
 
-@contextlib.contextmanager
-def within(seconds: float):
-    """Fail instead of hanging: SIGALRM interrupts a blocking call (a FIFO's open, a read)."""
-    def alarm(signum, frame):
-        raise TimeoutError(f"no answer within {seconds} s")
-    previous = signal.signal(signal.SIGALRM, alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-
-
 def raytree(*argv, seconds: float = 60) -> tuple[int, str, str]:
     """``raytree ARGV`` in this process: (exit status, stdout, stderr); a numpy warning fails."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), warnings.catch_warnings(), within(seconds):
-        warnings.simplefilter("error", RuntimeWarning)
-        status = viewer.cli.main([str(a) for a in argv])
-    return status, out.getvalue(), err.getvalue()
+    return run_raytree(argv, seconds)
 
 
 def refused(result, *words) -> str:
@@ -77,19 +55,6 @@ def rendered(tmp_path, text: str, *options) -> np.ndarray:
     image = np.load(out)
     assert np.isfinite(image).all()
     return image
-
-
-def strict_json(text: str):
-    """json.loads that refuses NaN and Infinity, which are not JSON. A tree thousands of
-    levels deep needs a deeper recursion limit to be read by json, as by any reader."""
-    def no_constant(name):
-        raise ValueError(f"{name} is not JSON")
-    limit = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(limit, 3 * text.count('"children"') + 1000))
-    try:
-        return json.loads(text, parse_constant=no_constant)
-    finally:
-        sys.setrecursionlimit(limit)
 
 
 # ---- 1. what used to be a traceback --------------------------------------------------------
@@ -268,7 +233,7 @@ def test_light_that_compounds_past_float64_is_refused(tmp_path):
     refused(raytree("render", path, "-o", tmp_path / "x.png", "--depth", 0), path, "kt")
 
 
-AT_THE_LIMITS = f"""
+AT_THE_LIMITS = """
 [camera]
 vrp = [0, 0, -1e15]
 window = [-1e15, 1e15, -1e15, 1e15]

@@ -25,15 +25,11 @@ In CI each test runs ``RAYTREE_FUZZ_EXAMPLES`` cases (default 1000, 3000 in all,
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import math
 import os
 import re
-import signal
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -42,8 +38,9 @@ from hypothesis import HealthCheck, event, given, seed, settings
 from hypothesis import strategies as st
 
 import tracer
-import viewer.cli
 from tracer import limits
+
+from conftest import run_raytree, strict_json
 
 EXAMPLES = int(os.environ.get("RAYTREE_FUZZ_EXAMPLES", "1000"))
 SEED = os.environ.get("RAYTREE_FUZZ_SEED")
@@ -314,25 +311,6 @@ def small_work_limit(monkeypatch):
     monkeypatch.setattr(limits, "WARN_SECONDS", 1e4 / limits.TESTS_PER_SECOND)
 
 
-@contextlib.contextmanager
-def alarm(seconds: float):
-    def ring(signum, frame):
-        raise TimeoutError(f"a case ran past {seconds} s")
-    previous = signal.signal(signal.SIGALRM, ring)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-
-
-def strict_json(text: str):
-    def no_constant(name):
-        raise AssertionError(f"{name} in the JSON")
-    return json.loads(text, parse_constant=no_constant)
-
-
 EARLIER = b"an earlier output"
 
 
@@ -342,14 +320,9 @@ def check(argv: list, scene: Path | None, output: Path | None, out_dir: Path, mu
     keep = output is not None and output.parent == out_dir and len(output.name) < 200
     if keep:
         output.write_bytes(EARLIER)
-    stdout, stderr = io.StringIO(), io.StringIO()
     start = time.perf_counter()
-    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr), warnings.catch_warnings(), \
-            alarm(3 * SECONDS):
-        warnings.simplefilter("error", RuntimeWarning)
-        status = viewer.cli.main([str(a) for a in argv])
+    status, out, err = run_raytree(argv, 3 * SECONDS)
     seconds = time.perf_counter() - start
-    err, out = stderr.getvalue(), stdout.getvalue()
     event(f"{argv[0]}: exit {status}")                 # --hypothesis-show-statistics shows the mix
     if status == 2:
         event("refused: " + re.sub(r"\d+|'[^']*'|\[[^]]*\]|/\S*|got .*", "_", err.strip())[:90])
