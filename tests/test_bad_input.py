@@ -259,7 +259,7 @@ kr = 1e15
 kt = 1e15
 ior = 1e15
 shininess = 1e15
-checker = {{ color2 = [1e15, 0, 1e15], size = 1e-15 }}
+checker = { color2 = [1e15, 0, 1e15], size = 1e-15 }
 [[object]]
 shape = "sphere"
 center = [0, 0, 1e15]
@@ -269,7 +269,7 @@ material = "m"
 shape = "triangle"
 vertices = [[-1e15, -1e15, 1e15], [1e15, -1e15, 1e15], [0, 1e15, 1e15]]
 material = "m"
-transform = {{ scale = 1e-15, translate = [1e15, 1e15, 1e15] }}
+transform = { scale = 1e-15, translate = [1e15, 1e15, 1e15] }
 [[object]]
 shape = "cylinder"
 base = [-1e15, -1e15, 1e15]

@@ -38,9 +38,9 @@ def test_the_hierarchy_is_well_formed(n):
                   for k in range(ints[m, bvh.N_FIRST], ints[m, bvh.N_FIRST] + ints[m, bvh.N_COUNT])]
         corners = tris[inside].reshape(-1, 3)
         assert (corners >= bounds[node, :3]).all() and (corners <= bounds[node, 3:]).all()
-        if not ints[node, bvh.N_COUNT]:                       # inner: two children, the next and its skip
-            left, right = node + 1, ints[node + 1, bvh.N_SKIP]
-            assert ints[right, bvh.N_SKIP] == ints[node, bvh.N_SKIP]
+        if not ints[node, bvh.N_COUNT]:     # inner: its children, the next node and that one's skip,
+            right = ints[node + 1, bvh.N_SKIP]   # tile its subtree: the right one ends where it ends
+            assert node + 1 < right < ints[node, bvh.N_SKIP] and ints[right, bvh.N_SKIP] == ints[node, bvh.N_SKIP]
 
 
 def brute_force(triangles, o, d, t_max):

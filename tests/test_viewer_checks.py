@@ -48,7 +48,7 @@ BAD_EDITS = [   # (what the issue typed, the state method and its arguments, the
 
 @pytest.mark.parametrize("what, method, changes, table", BAD_EDITS, ids=[b[0] for b in BAD_EDITS])
 def test_an_edit_a_scene_file_would_refuse_is_refused_with_the_same_message(state, what, method, changes, table):
-    before, image = state.scene, state.progressive.version
+    before = state.scene
     args = ("glass",) if method == "set_material" else ()
     assert not getattr(state, method)(*args, **changes)
     assert state.scene is before and not state.can_undo            # the last valid scene stays

@@ -12,7 +12,7 @@ from imgui_bundle import imgui
 
 from tracer.loader import ASSETS
 from viewer.glyphs import shown
-from viewer.state import SESSION_FILE
+from viewer.state_files import SESSION_FILE
 
 OPEN_DIALOG = "Open a scene or a session"
 KEYS = [

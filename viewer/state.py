@@ -40,7 +40,7 @@ from viewer.orbit import OrbitCamera, view_from_eye
 from viewer.overlay import tree_segments
 from viewer.picking import step_pixel
 from viewer.requests import RayRequests
-from viewer.state_files import SESSION_FILE, FileMethods  # noqa: F401 -- SESSION_FILE for the menus
+from viewer.state_files import FileMethods
 from viewer.style import RAY_COLOURS
 from viewer.watch import FileWatch
 
