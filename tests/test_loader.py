@@ -164,3 +164,20 @@ def test_camera_refusals_read_as_sentences(camera, message):
     with pytest.raises(SceneError) as error:
         make_scene({"camera": camera})
     assert str(error.value).startswith(message)
+
+
+@pytest.mark.parametrize("bad, words", [
+    (float("nan"), "vertices must be a finite number, got nan"),
+    (True, "vertices must be a number, got True"),
+    (1e16, "vertices must have every component within ±1e15"),
+    ("1", "vertices must be a number, got '1'"),
+])
+def test_a_bad_vertex_among_many_is_refused_as_a_lone_one_would_be(bad, words):
+    """Large vertex lists are checked at numpy's speed; one bad number in them still gets
+    the message the per-point check gives."""
+    vertices = [[float(k), 0.0, 3.0] for k in range(300)] + [[0.0, 1.0, 3.0]]
+    vertices[123][1] = bad
+    faces = [[k, k + 1, 300] for k in range(299)]
+    with pytest.raises(SceneError, match=r"object 0 \(mesh\): ") as refused:
+        make_scene({"object": [{"shape": "mesh", "vertices": vertices, "faces": faces}]})
+    assert words in str(refused.value)

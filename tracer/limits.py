@@ -110,6 +110,20 @@ def read_bounded(path, max_bytes: int) -> bytes:
     return data
 
 
+def _plain_table(rows: list) -> bool:
+    """Whether ``rows`` is a list of lists of plain values (numbers, booleans, strings) with
+    every integer in int64: checked at once, as a mesh's vertex and face lists are large."""
+    if {type(row) for row in rows} != {list}:
+        return False
+    kinds = {type(x) for row in rows for x in row}
+    if not kinds <= {int, float, bool, str}:
+        return False
+    if int in kinds:
+        ints = [x for row in rows for x in row if type(x) is int]
+        return INT64_MIN <= min(ints) and max(ints) <= INT64_MAX
+    return True
+
+
 def structure_problem(data) -> tuple[tuple, str] | None:
     """(where, why) for nesting deeper than MAX_NESTING or an integer outside int64, or None.
 
@@ -121,6 +135,8 @@ def structure_problem(data) -> tuple[tuple, str] | None:
         if len(path) >= MAX_NESTING:
             return path, (f"nests arrays or tables more than {MAX_NESTING} deep "
                           f"(a scene needs 6; {DOCS})")
+        if isinstance(node, list) and len(path) + 1 < MAX_NESTING and _plain_table(node):
+            continue                            # a mesh's rows of numbers, all in range: nothing to find
         for key, value in (node.items() if isinstance(node, dict) else enumerate(node)):
             if isinstance(value, (dict, list)):
                 stack.append((value, (*path, key)))

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from tracer.limits import DOCS, INT64_MAX, MAX_MAGNITUDE, e, unit
 
 
@@ -71,6 +73,21 @@ class Table:
         if bounded and max(abs(x) for x in numbers) > MAX_MAGNITUDE:
             self.fail(f"must have every component within ±{e(MAX_MAGNITUDE)} ({DOCS}), got {show(value)}", key)
         return numbers
+
+    def points(self, key: str, width: int = 3) -> np.ndarray:
+        """A list of [x, y, z] points (or rows of ``width`` numbers) under ``key``, as an
+        (n, width) array, checked as :meth:`vector` checks each (a mesh's thousands of
+        vertices at numpy's speed; the first bad row is then named as :meth:`vector` names it)."""
+        value = self.data.get(key)
+        if not isinstance(value, list):
+            self.fail(f"must be a list of [x, y, z] points, got {show(value)}", key)
+        if all(isinstance(row, list) and len(row) == width for row in value) and \
+                {type(x) for row in value for x in row} <= {int, float}:
+            rows = np.array(value, dtype=np.float64).reshape(-1, width)
+            if np.isfinite(rows).all() and (not rows.size or np.abs(rows).max() <= MAX_MAGNITUDE):
+                return rows
+        return np.array([self.vector(key, None, length=width, value=row) for row in value],
+                        dtype=np.float64).reshape(-1, width)
 
     def color(self, key: str, default) -> tuple[float, float, float]:
         c = self.vector(key, default)

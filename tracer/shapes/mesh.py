@@ -6,6 +6,7 @@ volume hierarchy (:mod:`tracer.shapes.bvh`) leaves out the ones a ray cannot mee
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,8 +18,7 @@ from tracer.kernel.scratch import STACK, get, put, stack_slots
 from tracer.kernel.vec import INF, inline, jit, madd, mul
 from tracer.limits import DOCS, MAX_MAGNITUDE, MAX_MESH_BYTES, e, file_problem
 from tracer.shapes import bvh
-from tracer.shapes.triangle import (corners, doubled_areas, point_and_normal, shear, sheared, triangles_preview,
-                                    vertex_list, watertight)
+from tracer.shapes.triangle import corners, doubled_areas, point_and_normal, shear, sheared, triangles_preview, watertight
 from tracer.table import SceneError, show
 
 KEYS = ("file", "vertices", "faces", "smooth")
@@ -48,12 +48,10 @@ def parse(t, warnings: list) -> Mesh:
     else:
         if not t.has("faces"):
             t.fail("gives vertices but no faces = [[0, 1, 2], ...]")
-        vertices = np.array(vertex_list(t, "vertices"), dtype=np.float64).reshape(-1, 3)
+        vertices = t.points("vertices")
         faces = t.data["faces"]
-        if not isinstance(faces, list) or not all(
-            isinstance(f, list) and len(f) == 3 and all(isinstance(x, int) and not isinstance(x, bool) for x in f)
-            for f in faces
-        ):
+        if not isinstance(faces, list) or not all(isinstance(f, list) and len(f) == 3 for f in faces) \
+                or not {type(x) for f in faces for x in f} <= {int}:
             t.fail(f"must be a list of [a, b, c] vertex indices, got {show(faces)}", "faces")
         _check_indices(t, [x for f in faces for x in f], len(vertices))   # before int64 could overflow
         faces = np.array(faces, dtype=np.int64).reshape(-1, 3)
@@ -118,10 +116,15 @@ def read_surface(path: Path, fail) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(surface.points, dtype=np.float64).reshape(-1, 3), np.asarray(faces, dtype=np.int64)
 
 
+@functools.lru_cache(maxsize=8)
 def pack(shape: Mesh):
     """Kernel row: bounds min (0..2), max (3..5), smooth (6); the triangles in leaf order
     in the triangle table, with the face each one is; the hierarchy's nodes; and, when
-    smooth, each triangle's three vertex normals."""
+    smooth, each triangle's three vertex normals.
+
+    Kept for the last few meshes (a mesh is the same object while its scene is edited):
+    the hierarchy is built once per mesh, not each time an edit restarts the image. The
+    tables are only read."""
     triangles = np.asarray(shape.vertices, np.float64)[np.asarray(shape.faces)].reshape(-1, 3, 3)
     bounds, ints, order = bvh.build(triangles)
     row = (*triangles.reshape(-1, 3).min(0), *triangles.reshape(-1, 3).max(0), float(shape.smooth))
