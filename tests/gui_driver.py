@@ -30,7 +30,7 @@ from viewer.gl.context import Offscreen
 from viewer.gl.keys import KeyQueue
 from viewer.state import ViewerState
 
-WIDGETS = {"input_float3": 3, "input_float4": 4, "input_int2": 2, "slider_float2": 2, "drag_float3": 3,
+WIDGETS = {"input_float3": 3, "input_float4": 4, "input_int2": 2, "slider_float2": 2, "drag_float2": 2, "drag_float3": 3,
            "slider_float": 1, "slider_int": 1, "combo": 1, "checkbox": 1, "color_edit3": 1, "button": 1,
            "menu_item": 1, "begin_menu": 1, "collapsing_header": 1, "input_text": 1, "invisible_button": 1,
            "image": 1}

@@ -22,7 +22,7 @@ FAILED = GOLDEN / "failed"
 RTOL = ATOL = 1e-9
 U8 = 1
 PIXEL = 1
-PANES = ("scene", "image", "controls", "inspector", "diagram")     # the rows of data["layout"]
+PANES = ("scene", "image", "controls", "inspector", "diagram", "lesson")   # the rows of data["layout"]
 
 
 # ---- which tier this machine can check ----------------------------------------------------

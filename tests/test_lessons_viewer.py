@@ -44,8 +44,8 @@ def test_every_step_of_every_lesson_snapshots_offscreen(egl, tmp_path, path):
     lesson = load_lesson(path)
     pngs = snapshot_lesson(lesson, tmp_path, SIZE)
     assert [p.name for p in pngs] == [f"{lesson.name}-step{k:02d}.png" for k in range(1, len(lesson.steps) + 1)]
-    panel, _ = lesson_panel.split(layout_for(*SIZE).controls)
-    lay = layout_for(*SIZE)
+    lay = layout_for(*SIZE, lesson=True)
+    panel = lay.lesson
     for png in pngs:
         rgb = np.asarray(Image.open(png).convert("RGB"))
         assert rgb.shape == (SIZE[1], SIZE[0], 3)
@@ -62,7 +62,7 @@ def test_the_markdown_is_drawn_by_rich_md_in_the_egl_target(egl, tmp_path):
     lesson = load_lesson(lesson_paths()[0])
     png = snapshot_lesson(lesson, tmp_path, (1600, 900), steps=[1])[0]
     rgb = np.asarray(Image.open(png).convert("RGB"))
-    panel, _ = lesson_panel.split(layout_for(1600, 900).controls)
+    panel = layout_for(1600, 900, lesson=True).lesson
     x, y, w, h = (int(v) for v in panel)
     rows = np.flatnonzero((rgb[y:y + h, x:x + w].astype(int).min(axis=2) > 200).sum(axis=1) > 0)
     runs = np.split(rows, np.flatnonzero(np.diff(rows) > 1) + 1)      # text lines, top to bottom
@@ -89,7 +89,7 @@ def test_a_lesson_plays_in_a_window_with_the_presenter_keys(xvfb_display, tmp_pa
                                env=env, capture_output=True, text=True, timeout=60)
         assert found.returncode == 0, found.stderr
         window = found.stdout.split()[0]
-        lay = layout_for(1280, 720)
+        lay = layout_for(1280, 720, lesson=True)
         x, y, w, h = lay.scene
         subprocess.run(["xdotool", "mousemove", "--window", window, str(int(x + w / 2)), str(int(y + h / 2))],
                        env=env, check=True)
@@ -97,7 +97,7 @@ def test_a_lesson_plays_in_a_window_with_the_presenter_keys(xvfb_display, tmp_pa
         while True:
             grab = tmp_path / "grab.png"
             subprocess.run(["import", "-window", window, str(grab)], env=env, check=True, timeout=30)
-            panel, _ = lesson_panel.split(lay.controls)
+            panel = lay.lesson
             if text_pixels(np.asarray(Image.open(grab).convert("RGB")), panel) > 1500:
                 break
             assert time.monotonic() < deadline, "the lesson panel never showed"

@@ -52,7 +52,7 @@ def test_views_and_rays_are_parsed_as_a_teacher_writes_them():
 def test_a_pane_alone_fills_the_frame():
     lay = pane_layout("tree", 800, 450)
     assert lay.diagram == (0, 0, 800, 450) and lay.scene == lay.inspector == (0, 0, 0, 0)
-    assert pane_layout("lesson", 800, 450).controls == (0, 0, 800, 450)
+    assert pane_layout("lesson", 800, 450).lesson == (0, 0, 800, 450)
 
 
 def test_view_expand_and_theme_reach_the_state():

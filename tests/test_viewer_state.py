@@ -337,9 +337,11 @@ def test_projector_mode_is_one_switch_and_gives_back_what_it_found():
 
 def test_the_layout_follows_the_text_size_and_can_give_the_3d_pane_the_window():
     from viewer.app import layout_for
+    from viewer.docking import SPLITTER
 
     plain, large = layout_for(1600, 900), layout_for(1600, 900, text_scale=1.5)
     assert large.controls[2] > plain.controls[2] and large.controls[2] <= 0.45 * 1600
-    assert large.scene[0] + large.scene[2] + large.image[2] + large.controls[2] == pytest.approx(1600)
+    # the three side by side fill the width, less the two splitters between them
+    assert large.scene[0] + large.scene[2] + large.image[2] + large.controls[2] + 2 * SPLITTER == 1600
     only = layout_for(1600, 900, scene_only=True)
     assert only.scene[2] == 1600 and only.scene[1] + only.scene[3] == 900 and only.image[2] == 0

@@ -20,53 +20,66 @@ from imgui_bundle import imgui
 
 from tracer.output import to_8bit
 from viewer import lesson_panel, menus, panels, tree_panels
+from viewer.arrangement import Arrangement, bar_height, completed, default
+from viewer.docking import Docking, rects
 from viewer.gl.scene_renderer import SceneRenderer
 from viewer.picking import fit_image, pane_to_pixel, pixel_to_pane
 from viewer.scene_pane import frame_layer, marker_layer, matrices, shown_labels
 from viewer.state import ViewerState
 from viewer.style import BACKGROUND
 
-MENU_HEIGHT = 22.0   # points
 ARROWS = ((imgui.Key.left_arrow, "left"), (imgui.Key.right_arrow, "right"),
           (imgui.Key.up_arrow, "up"), (imgui.Key.down_arrow, "down"))
 ANY_POPUP = imgui.PopupFlags_.any_popup_id | imgui.PopupFlags_.any_popup_level
 #: The panes one can draw alone over the whole frame (``raytree snapshot --pane``).
 PANES = ("scene", "image", "tree", "inspector", "lesson")
+SCENE_FLAGS = imgui.WindowFlags_.no_scrollbar | imgui.WindowFlags_.no_scroll_with_mouse
+TARGET_STEP = 256          # pixels: the 3D view's framebuffer grows by this much at a time
 
 
 @dataclasses.dataclass
 class Layout:
-    """Pane rectangles in points: (x, y, width, height), y down from the top."""
+    """Pane rectangles in points: (x, y, width, height), y down from the top. ``scene`` is
+    the 3D view itself (under the pane's tab); a pane not shown has no room."""
     scene: tuple
     image: tuple
     controls: tuple
     inspector: tuple
     diagram: tuple
+    lesson: tuple = (0, 0, 0, 0)
 
 
-def layout_for(width: float, height: float, text_scale: float = 1.0, scene_only: bool = False) -> Layout:
-    """3D pane and image pane side by side on top, panels below and on the right; the
-    panels on the right widen with the text (up to 45% of the window), so larger text is
-    not cut off. ``scene_only``: the 3D pane fills the window under the menu bar."""
-    top = MENU_HEIGHT * text_scale
+NONE = (0, 0, 0, 0)
+
+
+def layout_for(width: float, height: float, text_scale: float = 1.0, scene_only: bool = False,
+               lesson: bool = False, arrangement: Arrangement | None = None, hidden=()) -> Layout:
+    """Where the panes are, under the menu bar: as ``arrangement`` (default:
+    :func:`viewer.arrangement.default`, the right-hand column widening with the text) puts
+    them, or, ``scene_only``, the 3D view alone over the whole window under the menu bar."""
+    top = bar_height(text_scale)
     if scene_only:
-        gone = (width, top, 0.0, 0.0)
-        return Layout(scene=(0, top, width, height - top), image=gone, controls=gone, inspector=gone, diagram=gone)
-    side = min(max(300.0, 0.25 * width) * text_scale, 0.45 * width)
-    main = width - side
-    upper = max(200.0, 0.62 * (height - top))
-    lower = height - top - upper
-    half = main / 2
-    return Layout(scene=(0, top, half, upper), image=(half, top, main - half, upper),
-                  controls=(main, top, side, height - top),
-                  inspector=(0, top + upper, half, lower), diagram=(half, top + upper, main - half, lower))
+        return Layout(scene=(0, top, width, height - top), image=NONE, controls=NONE, inspector=NONE, diagram=NONE)
+    shown = panes_of(lesson)
+    arrangement = completed(arrangement or default(width, height, text_scale, lesson), shown, hidden,
+                            width, height, text_scale)
+    at = rects(arrangement, (0.0, top, float(width), height - top), hidden)
+    x, y, w, h = at.get("scene", NONE)
+    tab = bar_height(text_scale)
+    scene = (x, y + tab, w, max(h - tab, 0.0)) if w > 0 else NONE
+    return Layout(scene=scene, image=at.get("image", NONE), controls=at.get("controls", NONE),
+                  inspector=at.get("inspector", NONE), diagram=at.get("tree", NONE), lesson=at.get("lesson", NONE))
+
+
+def panes_of(lesson: bool) -> tuple[str, ...]:
+    """The panes the full frame shows: the lesson's too while one plays."""
+    return ("scene", "image", "controls", "inspector", "tree") + (("lesson",) if lesson else ())
 
 
 def pane_layout(pane: str, width: float, height: float) -> Layout:
-    """One pane over the whole frame, no menu bar; the others get no room (the lesson
-    panel takes the controls' place)."""
-    field = {"scene": "scene", "image": "image", "tree": "diagram", "inspector": "inspector", "lesson": "controls"}
-    rects = dict.fromkeys(("scene", "image", "controls", "inspector", "diagram"), (0, 0, 0, 0))
+    """One pane over the whole frame, no menu bar; the others get no room."""
+    field = {"scene": "scene", "image": "image", "tree": "diagram", "inspector": "inspector", "lesson": "lesson"}
+    rects = dict.fromkeys(("scene", "image", "controls", "inspector", "diagram", "lesson"), NONE)
     rects[field[pane]] = (0, 0, width, height)
     return Layout(**rects)
 
@@ -86,7 +99,9 @@ class Viewer:
         self.pane = pane                         # None: the whole frame; else that pane alone
         self.expand = expand                     # snapshots: this ray of the inspector is shown open
         self.markdown = lesson_panel.Markdown() if lesson is not None else None
-        self._ctx = None
+        self._ctx = self._fbo = None
+        self.scale = 1.0                         # framebuffer pixels per point
+        self.docking = Docking()
         self.renderer: SceneRenderer | None = None
         self._drawn: dict[str, object] = {}      # part -> the state's revision drawn last
         self.frame_labels, self.marker_labels = [], []
@@ -109,21 +124,25 @@ class Viewer:
         if self.markdown is not None:                # lessons: rich_md's textures, while GL lives
             self.markdown.close()
         if self.renderer is not None:
+            self._release_scene_target()
             self.renderer.release()
             self.renderer, self._ctx = None, None
 
     # ---- the frame -----------------------------------------------------------------------
 
     def frame(self, ctx: moderngl.Context, fbo: moderngl.Framebuffer, width: int, height: int):
-        """Draw one whole frame: the 3D pane with GL, then every ImGui panel on top.
-        Returns "quit" or "fullscreen" when a key asked for it. ``shot_due`` says whether
-        the window loop should read this frame for "Save frame as PNG": the first frame
-        after the request that began with no menu open (so no menu is in the picture)."""
+        """Draw one whole frame: every pane an ImGui window (the 3D pane's view drawn with GL
+        into a texture it shows), docked as the arrangement has them. Returns "quit" or
+        "fullscreen" when a key asked for it. ``shot_due`` says whether the window loop
+        should read this frame for "Save frame as PNG": the first frame after the request
+        that began with no menu open (so no menu is in the picture)."""
         state = self.state
         self.menu_was_open = imgui.is_popup_open("", ANY_POPUP)
         self.shot_due = state.frame_shot is not None and not self.menu_was_open
         if ctx is not self._ctx:                     # a new context: everything is drawn anew
+            self._release_scene_target()
             self._ctx, self.renderer, self._drawn = ctx, SceneRenderer(ctx), {}
+        self._fbo = fbo
         state.poll()                                 # trees traced meanwhile, a changed file
         if self.lesson is not None:                  # lessons: animation, ray highlight, live task check
             self.lesson.advance(imgui.get_io().delta_time)
@@ -131,46 +150,63 @@ class Viewer:
             (imgui.style_colors_light if state.theme == "light" else imgui.style_colors_dark)()
             self._drawn["theme"] = state.theme
         io = imgui.get_io()
-        scale = io.display_framebuffer_scale.x or 1.0
+        self.scale = io.display_framebuffer_scale.x or 1.0
         imgui.get_style().font_scale_main = state.font_scale
         fbo.clear(*BACKGROUND[state.theme])
         if state.blackout:
             return self._keys()
         size = io.display_size.x, io.display_size.y
-        self.layout = (layout_for(*size, state.font_scale, state.scene_only) if self.pane is None
-                       else pane_layout(self.pane, *size))
-        if self.pane is not None:
-            shows = {self.pane}
-        else:                                        # key 3: the 3D pane alone
-            shows = {"scene"} if state.scene_only else {"scene", "image", "tree", "inspector"}
         self._upload_image()
-        if "scene" in shows:
-            self._draw_scene(height, scale)
-        if self.pane is None:
-            menus.menu_bar(state)
-        if "scene" in shows:
-            self._scene_pane()
-        if self.pane is None and state.scene_only:
-            menus.open_dialog(state)
+        if self.pane is not None:                    # one pane alone (a slide), no menu bar
+            self.layout = pane_layout(self.pane, *size)
+            self._draw_pane(self.pane, getattr(self.layout, "diagram" if self.pane == "tree" else self.pane))
             return self._keys()
-        if "image" in shows:
-            self._image_pane()
-        controls = self.layout.controls
-        if self.pane == "lesson":
-            lesson_panel.panel(self.lesson, controls, self.markdown)
-        elif self.pane is None:
-            if self.lesson is not None:              # lessons: the lesson panel above the controls
-                lesson_rect, controls = lesson_panel.split(controls)
-                lesson_panel.panel(self.lesson, lesson_rect, self.markdown)
-            panels.controls(state, controls)
-        if "inspector" in shows:
-            tree_panels.inspector(state, self.layout.inspector, self.expand)
-        if "tree" in shows:
-            tree_panels.diagram(state, self.layout.diagram)
+        menus.menu_bar(state, self.lesson is not None)
+        if state.scene_only:                         # key 3: the 3D pane alone
+            self.layout = layout_for(*size, state.font_scale, scene_only=True)
+            self._draw_pane("scene", self.layout.scene)
+        else:
+            self._docked(size)
         if state.show_help:
             menus.help_window()
         menus.open_dialog(state)
         return self._keys()
+
+    def _docked(self, size) -> None:
+        """The panes in the dock space, as the state's arrangement (or the default) has them;
+        what the teacher changes by dragging goes back into the state. A hidden pane is left
+        out of the build (ImGui would drop its empty place), so its neighbours take its room."""
+        state, lesson = self.state, self.lesson is not None
+        chosen, hidden = state.panes.arrangement, state.panes.hidden
+        shown = tuple(p for p in panes_of(lesson) if p not in hidden)
+        arrangement = completed(chosen or default(*size, state.font_scale, lesson), shown, (), *size, state.font_scale)
+        top = bar_height(state.font_scale)
+        # The default follows the window and the text; the teacher's is built once and then ImGui's.
+        key = (state.panes.revision, shown, arrangement if chosen is None else None)
+        self.docking.dock_space(arrangement, (0.0, top, size[0], size[1] - top), key)
+        self.layout = layout_for(*size, state.font_scale, lesson=lesson, arrangement=chosen, hidden=hidden)
+        for pane in shown:
+            self._draw_pane(pane, None)
+        self.docking.select_fronts()
+        now = self.docking.read(shown)
+        if now is not None:
+            state.panes.arranged(now)
+
+    def _draw_pane(self, pane: str, rect) -> None:
+        """``pane``'s window, docked (``rect`` None) or at ``rect``."""
+        state = self.state
+        if pane == "scene":
+            self._scene_pane(rect)
+        elif pane == "image":
+            self._image_pane(rect)
+        elif pane == "controls":
+            panels.controls(state, rect)
+        elif pane == "lesson":
+            lesson_panel.panel(self.lesson, rect, self.markdown)
+        elif pane == "inspector":
+            tree_panels.inspector(state, rect, self.expand)
+        elif pane == "tree":
+            tree_panels.diagram(state, rect)
 
     def _changed(self, part: str, revision) -> bool:
         """Whether ``part`` is at another revision than drawn last (and remember it is drawn)."""
@@ -187,8 +223,9 @@ class Viewer:
         scene = self.state.scene
         self.renderer.set_window_image(to_8bit(image, scene.render.gamma), scene.camera.window_corners_world())
 
-    def _draw_scene(self, height: int, scale: float) -> None:
-        state, renderer = self.state, self.renderer
+    def _draw_scene(self, rect) -> moderngl.Texture:
+        """The 3D view of ``rect`` (points) drawn with GL into a texture of its size in pixels."""
+        state, renderer, scale = self.state, self.renderer, self.scale
         if self._changed("geometry", state.geometry_revision):
             renderer.set_scene(state.scene)
         lesson = self.lesson
@@ -201,20 +238,52 @@ class Viewer:
             renderer.set_lines("rays", state.ray_lines().scaled(state.line_scale), see_through=True)
         if lesson is not None and self._changed("lesson", (lesson.revision, id(state.traced), state.theme)):
             renderer.set_lines("lesson", lesson_panel.lines(lesson, state.theme), see_through=True)   # lessons
-        x, y, w, h = self.layout.scene
-        viewport = (int(x * scale), int(height - (y + h) * scale), int(w * scale), int(h * scale))
-        self.view, self.proj = matrices(state, self.layout.scene)
+        pixels = (max(int(round(rect[2] * scale)), 1), max(int(round(rect[3] * scale)), 1))
+        target = self._scene_target(pixels)
+        target.use()
+        self.view, self.proj = matrices(state, rect)
         # Line widths are in points, as ImGui's are: a HiDPI (or --scale) frame draws them thicker.
-        renderer.draw(viewport, self.view, self.proj, BACKGROUND[state.theme], width_scale=scale)
+        renderer.draw((0, 0, *pixels), self.view, self.proj, BACKGROUND[state.theme], width_scale=scale)
+        self._fbo.use()
+        W, H = target.size
+        return target.color_attachments[0], (0.0, pixels[1] / H), (pixels[0] / W, 0.0)   # GL's row 0 is the bottom
 
-    def _scene_pane(self) -> None:
-        x, y, w, h = self.layout.scene
-        flags = (imgui.WindowFlags_.no_background | imgui.WindowFlags_.no_title_bar | imgui.WindowFlags_.no_move
-                 | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_scrollbar | imgui.WindowFlags_.no_bring_to_front_on_focus)
-        imgui.set_next_window_pos((x, y))
-        imgui.set_next_window_size((w, h))
-        imgui.begin("3D scene", None, flags)
-        imgui.set_cursor_pos((0, 0))
+    def _scene_target(self, pixels) -> moderngl.Framebuffer:
+        """The 3D view's framebuffer (RGB, so the view is opaque wherever ImGui shows it); it
+        grows in steps of TARGET_STEP pixels and the view uses its lower-left corner, so that
+        dragging a pane's edge does not make a new one every frame."""
+        target = self._drawn.get("scene target")
+        if target is None or target.size[0] < pixels[0] or target.size[1] < pixels[1]:
+            size = tuple(-(-max(p, have) // TARGET_STEP) * TARGET_STEP
+                         for p, have in zip(pixels, target.size if target is not None else (0, 0)))
+            self._release_scene_target()
+            ctx = self._ctx
+            pixels = size
+            colour = ctx.texture(pixels, 3)
+            colour.filter = moderngl.NEAREST, moderngl.NEAREST
+            target = ctx.framebuffer(color_attachments=[colour], depth_attachment=ctx.depth_renderbuffer(pixels))
+            self._drawn["scene target"] = target
+        return target
+
+    def _release_scene_target(self) -> None:
+        target = self._drawn.pop("scene target", None) if self._drawn else None
+        if target is not None:
+            for attachment in (*target.color_attachments, target.depth_attachment):
+                attachment.release()
+            target.release()
+
+    def _scene_pane(self, rect) -> None:
+        imgui.push_style_var(imgui.StyleVar_.window_padding, (0.0, 0.0))
+        flags = SCENE_FLAGS
+        if rect is not None:                         # alone or fixed: the view is the whole window
+            flags |= imgui.WindowFlags_.no_title_bar | imgui.WindowFlags_.no_bring_to_front_on_focus
+        panels.begin_panel(self.state, "scene", rect, flags=flags)
+        imgui.pop_style_var()
+        origin, avail = imgui.get_cursor_screen_pos(), imgui.get_content_region_avail()
+        x, y, w, h = origin.x, origin.y, max(avail.x, 1.0), max(avail.y, 1.0)
+        self.layout.scene = (x, y, w, h)             # the view as drawn (the arrangement's, docked)
+        texture, uv0, uv1 = self._draw_scene(self.layout.scene)
+        imgui.get_window_draw_list().add_image(imgui.ImTextureRef(texture.glo), (x, y), (x + w, y + h), uv0, uv1)
         imgui.invisible_button("orbit", (w, h), imgui.ButtonFlags_.mouse_button_left | imgui.ButtonFlags_.mouse_button_right)
         io = imgui.get_io()
         if imgui.is_item_active():
@@ -230,19 +299,15 @@ class Viewer:
         if self.lesson is not None:                  # lessons: the step's labels and pointers
             lesson_panel.annotations(self.lesson, self.view, self.proj, (x, y, w, h))
         if self.pane is None:                        # alone (a slide), the pane needs no how-to
-            imgui.set_cursor_pos((8, 6))
+            imgui.set_cursor_screen_pos((x + 8, y + 6))
             imgui.push_text_wrap_pos(w - 8)          # wraps in a narrow pane or with large text
             imgui.text_disabled("3D scene: drag to orbit, right-drag to pan, wheel to zoom; V: view from the eye")
             imgui.pop_text_wrap_pos()
         imgui.end()
 
-    def _image_pane(self) -> None:
+    def _image_pane(self, rect) -> None:
         state = self.state
-        x, y, w, h = self.layout.image
-        imgui.set_next_window_pos((x, y))
-        imgui.set_next_window_size((w, h))
-        imgui.begin("Image (slides 11-13)", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize
-                    | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.no_scrollbar)
+        panels.begin_panel(state, "image", rect, flags=imgui.WindowFlags_.no_scrollbar)
         avail = imgui.get_content_region_avail()
         # room under the image: the progress bar and two lines (the pixel's line may wrap)
         bar = imgui.get_frame_height() + 2.2 * imgui.get_text_line_height_with_spacing()

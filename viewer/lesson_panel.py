@@ -27,7 +27,6 @@ VERDICT = {"dark": ((0.35, 0.8, 0.4, 1), (1.0, 0.55, 0.3, 1), (0.6, 0.7, 0.9, 1)
            "light": ((0.05, 0.45, 0.1, 1), (0.7, 0.2, 0.0, 1), (0.15, 0.3, 0.6, 1))}
 NEXT_KEYS = (imgui.Key.right_arrow, imgui.Key.space, imgui.Key.page_down)      # presenter clickers send these
 PREVIOUS_KEYS = (imgui.Key.left_arrow, imgui.Key.page_up)
-LESSON_SHARE = 0.56          # of the right-hand column's height, above the controls
 OBJECT_SPACE = {"dark": (0.8, 0.6, 1.0, 0.9), "light": (0.45, 0.2, 0.65, 0.9)}
 
 
@@ -80,16 +79,9 @@ class Markdown:
             self._context = self._imgui = None
 
 
-def split(rect) -> tuple[tuple, tuple]:
-    """The right-hand column: the lesson panel on top, the controls under it."""
-    x, y, w, h = rect
-    top = round(h * LESSON_SHARE)
-    return (x, y, w, top), (x, y + top, w, h - top)
-
-
 def panel(run, rect, markdown: Markdown) -> None:
     step = run.step
-    begin_panel(f"Lesson: {run.lesson.title}###lesson", rect)
+    begin_panel(run.state, "lesson", rect, f"Lesson: {run.lesson.title}")
     if step is None:
         imgui.text("press → to start")
         imgui.end()

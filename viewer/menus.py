@@ -11,6 +11,7 @@ import time
 from imgui_bundle import imgui
 
 from tracer.loader import ASSETS
+from viewer.arrangement import PANES, TITLES
 from viewer.glyphs import shown
 from viewer.state_files import SESSION_FILE
 
@@ -20,6 +21,8 @@ KEYS = [
     ("drag / right-drag / wheel", "orbit / pan / zoom the 3D pane"), ("V", "view from the eye"),
     ("R", "reset the view"), ("F", "fullscreen"), ("B", "blackout"), ("P", "projector mode"),
     ("3", "the 3D pane alone"), ("Ctrl+= / Ctrl+-", "text size"),
+    ("drag a tab / an edge", "move a pane (beside or into another) / resize it"),
+    ("a tab's x, View menu", "hide a pane / show it again, reset the layout"),
     ("Ctrl+Z / Ctrl+Y", "undo / redo"), ("Ctrl+S", "save the session"), ("Ctrl+O", "open a scene or session"),
     ("Esc", "clear the selection"),
     ("Ctrl+Q", "quit"),
@@ -34,7 +37,7 @@ def _escape_closes_it() -> None:
         imgui.close_current_popup()
 
 
-def menu_bar(state) -> None:
+def menu_bar(state, lesson: bool = False) -> None:
     if not imgui.begin_main_menu_bar():
         return
     if imgui.begin_menu("Scene"):
@@ -58,6 +61,8 @@ def menu_bar(state) -> None:
             state.smaller_text()
         if imgui.menu_item("Blackout", "B", state.blackout)[0]:
             state.toggle_blackout()
+        imgui.separator()
+        _panes_menu(state, lesson)
         _escape_closes_it()
         imgui.end_menu()
     if imgui.begin_menu("Edit"):
@@ -74,6 +79,19 @@ def menu_bar(state) -> None:
     name = state.scene.source.name if state.scene.source else "scene"
     imgui.text_disabled(shown(f"   {name}   {state.status}"))
     imgui.end_main_menu_bar()
+
+
+def _panes_menu(state, lesson: bool) -> None:
+    """Show or hide each pane; drag a pane's tab to move it, its edge to resize it."""
+    imgui.text_disabled("Panes (drag a tab to move one, an edge to resize)")
+    for pane in PANES:
+        if pane == "lesson" and not lesson:
+            continue
+        shown = pane not in state.panes.hidden
+        if imgui.menu_item(f"  {TITLES[pane]}", "", shown, not state.scene_only)[0]:
+            state.panes.set_shown(pane, not shown)
+    if imgui.menu_item("Reset pane layout", "", False, not state.scene_only)[0]:
+        state.panes.reset()
 
 
 def _scene_menu(state) -> None:

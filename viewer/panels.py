@@ -15,33 +15,54 @@ import math
 import numpy as np
 from imgui_bundle import imgui
 
+from viewer.docking import window_name
 from viewer.explain import rgb
 from viewer.glyphs import shown
 
-FIXED = (imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse)
+FIXED = (imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
+         | imgui.WindowFlags_.no_docking)
 SAMPLES = [1, 4, 9, 16]      # k × k grids (slide 31)
 MATERIAL_SLIDERS = (("ka", 0.0, 1.0), ("kd", 0.0, 1.0), ("ks", 0.0, 1.0), ("kr", 0.0, 1.0), ("kt", 0.0, 1.0),
                     ("ior", 0.01, 2.5), ("shininess", 0.0, 256.0))
 CLAMP = imgui.SliderFlags_.always_clamp      # Ctrl+click typing stays in the slider's range
+WIDEST_LABELS = ("window wl wr wb wt", "min_contribution", "samples per pixel", "L0 intensity")
 REFUSAL_LINES = 5                            # the panel's last lines, kept for a refusal
 REFUSAL_COLOUR = {"dark": imgui.ImVec4(1.0, 0.45, 0.3, 1.0), "light": imgui.ImVec4(0.75, 0.15, 0.0, 1.0)}
 
 
-def begin_panel(title: str, rect) -> None:
+def begin_panel(state, pane: str, rect, title: str | None = None, flags: int = 0) -> None:
+    """Begin ``pane``'s window: docked where the arrangement has it (``rect`` None; its tab's
+    close button hides it, the View menu shows it again), or fixed at ``rect`` (x, y, w, h)."""
+    name = window_name(pane, title)
+    if rect is None:
+        _, still_open = imgui.begin(name, True, flags | imgui.WindowFlags_.no_collapse)
+        if not still_open:
+            state.panes.set_shown(pane, False)
+        return
     x, y, w, h = rect
     imgui.set_next_window_pos((x, y))
     imgui.set_next_window_size((w, h))
-    imgui.begin(title, None, FIXED)
+    imgui.begin(name, None, FIXED | flags)
 
 
 def controls(state, rect) -> None:
-    begin_panel("Controls", rect)
+    begin_panel(state, "controls", rect)
     footer = REFUSAL_LINES * imgui.get_text_line_height_with_spacing() + imgui.get_style().item_spacing.y
     imgui.begin_child("fields", (0, -footer))
+    imgui.push_item_width(field_width())
     _fields(state)
+    imgui.pop_item_width()
     imgui.end_child()
     refusal_line(state)
     imgui.end()
+
+
+def field_width() -> float:
+    """The fields' width: what the widest label leaves, but never less than 62% of the panel
+    (the numbers come first; ImGui's default is 65%)."""
+    avail = imgui.get_content_region_avail().x
+    label = max(imgui.calc_text_size(text).x for text in WIDEST_LABELS) + imgui.get_style().item_inner_spacing.x
+    return max(avail - label - imgui.get_style().scrollbar_size, 0.62 * avail)
 
 
 def refusal_line(state) -> None:
@@ -87,7 +108,8 @@ def _camera(state) -> None:
     cam = state.scene.camera
     _camera_field(state, "VRP r", "vrp", cam.vrp)
     _camera_field(state, "VPN n", "vpn", cam.vpn)
-    changed, (phi, theta) = imgui.slider_float2("phi, theta", list(state.angles), -360.0, 360.0, "%.1f", CLAMP)
+    # Dragged, not a slider: a slider's handle would sit on the digits; double-click to type.
+    changed, (phi, theta) = imgui.drag_float2("phi, theta", list(state.angles), 0.5, -360.0, 360.0, "%.1f°", CLAMP)
     if changed:
         state.set_angles(decimal(phi), decimal(theta), "phi, theta")
     _camera_field(state, "up", "up", cam.up)

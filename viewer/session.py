@@ -12,7 +12,9 @@ The keys (all but the first may be left out; what is missing gets its default)::
     visible          ["primary", ...]       the ray kinds shown (default: all)
     min_weight       0.0                    rays lighter than this are pruned
     line_mode        "pixel"                whose primary rays are drawn: pixel, row, column
-    layout           {theme, text_size}     "dark" or "light", the text scale (default dark, 1)
+    layout           {theme, text_size,     "dark" or "light", the text scale (default dark, 1),
+                      panes, floating,      how the panes are arranged and which are hidden
+                      hidden}               (viewer.arrangement; default: the viewer's own)
     lesson, step     null                   the lesson and its step, for the lessons
 
 The scene goes through the scene-file loader (its checks and its messages), everything
@@ -33,13 +35,14 @@ from tracer.loader import load_scene, parse_scene
 from tracer.scene import Scene
 from tracer.table import SceneError, Table, show
 from tracer.writer import scene_to_dict
+from viewer.arrangement import Arrangement, panes_data, read_panes
 from viewer.options import FONT_SCALES, KINDS, LINE_MODES, THEMES
 
 VERSION = 1
 KEYS = ("raytree_session", "scene_file", "scene", "pixel", "view", "visible", "min_weight",
         "line_mode", "layout", "lesson", "step")
 VIEW_KEYS = ("yaw", "pitch", "target", "distance")
-LAYOUT_KEYS = ("theme", "text_size")
+LAYOUT_KEYS = ("theme", "text_size", "panes", "floating", "hidden")
 
 
 class SessionError(SceneError):
@@ -58,6 +61,8 @@ class Session:
     line_mode: str = "pixel"
     theme: str = "dark"
     text_size: float = 1.0
+    arrangement: Arrangement | None = None             # None: the viewer's default
+    hidden: tuple[str, ...] = ()
     lesson: str | None = None
     step: int | None = None
     notes: list[str] = field(default_factory=list)     # what was filled in, for the status line
@@ -66,14 +71,16 @@ class Session:
 def save_session(path: str | Path, scene: Scene, pixel=None, view: dict | None = None,
                  visible=KINDS, min_weight: float = 0.0, line_mode: str = "pixel",
                  theme: str = "dark", text_size: float = 1.0,
-                 lesson: str | None = None, step: int | None = None) -> Path:
+                 lesson: str | None = None, step: int | None = None,
+                 arrangement: Arrangement | None = None, hidden=()) -> Path:
     """Write a session; the file is replaced whole (written aside, then renamed), so a
     failed write never leaves half a session behind."""
     path = Path(path)
     body = {"raytree_session": VERSION, "scene_file": str(scene.source) if scene.source else None,
             "scene": scene_to_dict(scene), "pixel": [int(x) for x in pixel] if pixel is not None else None,
             "view": view or {}, "visible": [k for k in KINDS if k in visible], "min_weight": float(min_weight),
-            "line_mode": line_mode, "layout": {"theme": theme, "text_size": float(text_size)},
+            "line_mode": line_mode,
+            "layout": {"theme": theme, "text_size": float(text_size), **panes_data(arrangement, hidden)},
             "lesson": lesson, "step": step}
     aside = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
@@ -138,6 +145,7 @@ def _read(file: str, path: Path, body: dict, current: Scene | None) -> Session:
     session.text_size = layout.number("text_size", 1.0, minimum=FONT_SCALES[0])
     if session.text_size > FONT_SCALES[1]:
         layout.fail(f"must be <= {FONT_SCALES[1]}, got {session.text_size}", "text_size")
+    session.arrangement, session.hidden = read_panes(file, layout)
     session.lesson = _optional(t, "lesson", str)
     session.step = t.integer("step", None, minimum=0) if body.get("step") is not None else None
     return session

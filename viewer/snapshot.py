@@ -119,10 +119,13 @@ def set_up(state, options: Options) -> int | None:
     return index
 
 
-def frame_layout(options: Options):
+def frame_layout(options: Options, lesson: bool = False):
+    """The panes' rectangles, computed with no GL: where the frame draws them."""
     from viewer.app import layout_for, pane_layout  # noqa: PLC0415
 
-    return layout_for(*options.points) if options.pane is None else pane_layout(options.pane, *options.points)
+    if options.pane is not None:
+        return pane_layout(options.pane, *options.points)
+    return layout_for(*options.points, lesson=lesson)
 
 
 # ---- drawing ---------------------------------------------------------------------------------
@@ -195,7 +198,7 @@ def snap_lesson(lesson, options: Options = Options(), steps=None, draw: bool = T
                 run.go(number, animate=False)
                 settle_step(state, run)
                 rgb, renderer = drawer.frame(None)
-                yield number, Shot(rgb, record(state, run, frame_layout(options)), renderer, state.tree)
+                yield number, Shot(rgb, record(state, run, frame_layout(options, lesson=True)), renderer, state.tree)
         finally:
             drawer.close()
     finally:
@@ -230,7 +233,8 @@ def record(state, lesson, layout, expand: int | None = None) -> dict[str, np.nda
 
         _put_lines(data, "lesson", lesson_lines(lesson, state.theme))
         labels += [(text, point) for text, point, _ in lesson.labels()]
-    data["layout"] = np.array([layout.scene, layout.image, layout.controls, layout.inspector, layout.diagram], float)
+    data["layout"] = np.array([layout.scene, layout.image, layout.controls, layout.inspector, layout.diagram,
+                               layout.lesson], float)
     _, _, w, h = layout.scene
     if w > 0 and h > 0:                        # the scene pane is drawn
         data["view"], data["proj"] = matrices(state, layout.scene)

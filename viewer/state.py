@@ -29,6 +29,7 @@ import numpy as np
 
 import tracer
 from tracer.progressive import ProgressiveRenderer
+from viewer.arrangement import Panes
 from viewer.edits import checked, with_camera, with_light, with_material, with_settings
 from viewer.files import FileJobs
 from viewer.geometry import scene_extent
@@ -67,6 +68,7 @@ class ViewerState(FileMethods):
         self.line_scale = 1.0                    # ray and frame lines, thicker on a projector
         self.projector = False
         self.scene_only = False                  # the 3D pane fills the window
+        self.panes = Panes()                     # how the panes are arranged (viewer.arrangement)
         self._before_projector = (theme, 1.0)
         self.scene: tracer.Scene | None = None
         self.initial_scene = scene               # what "Reset all" returns to

@@ -107,13 +107,14 @@ class FileMethods:
         self.set_line_mode(s.line_mode)
         self.set_theme(s.theme)
         self.font_scale = s.text_size
+        self.panes.load(s.arrangement, s.hidden)
 
     def _session_fields(self) -> dict:
         view = {"yaw": self.orbit.yaw, "pitch": self.orbit.pitch,
                 "target": [float(x) for x in self.orbit.target], "distance": self.orbit.distance}
         return {"scene": self.scene, "pixel": self.pixel, "view": view, "visible": tuple(self.visible),
                 "min_weight": self.min_weight, "line_mode": self.line_mode, "theme": self.theme,
-                "text_size": self.font_scale}
+                "text_size": self.font_scale, "arrangement": self.panes.arrangement, "hidden": self.panes.hidden}
 
     def save_session(self, path=SESSION_FILE) -> Path:
         """Save the session now (viewer.session): the scene as edited, the pixel, the view,

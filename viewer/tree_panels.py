@@ -78,7 +78,7 @@ def scene_labels(state, labels, view, proj, rect) -> None:
 def inspector(state, rect, expand: int | None = None) -> None:
     """The tree's rays, one line each, opening to its numbers and formulas; ``expand``
     (snapshots): that ray is shown open, scrolled to the top of the list."""
-    begin_panel("Inspector: the ray tree, number by number", rect)
+    begin_panel(state, "inspector", rect)
     if state.tree is None:
         if state.tracing:
             imgui.text_colored(TRACING, "tracing the ray tree...")
@@ -189,7 +189,7 @@ def _ray_table(index: int, ray) -> None:
 # ---- the tree diagram --------------------------------------------------------------------
 
 def diagram(state, rect) -> None:
-    begin_panel("Ray tree (slides 21-23)", rect)
+    begin_panel(state, "tree", rect)
     if state.tree is None:
         imgui.text_disabled("the ray tree of the selected pixel is drawn here")
         imgui.end()

@@ -49,6 +49,7 @@ class GLTarget:
         imgui.set_current_context(self.imgui_context)
         self.io = imgui.get_io()
         self.io.set_ini_filename(None)  # no imgui.ini written into the working directory
+        self.io.config_flags |= imgui.ConfigFlags_.docking_enable   # panes the teacher rearranges
         self.fonts = load_fonts(self.io)
         self.renderer = ImGuiRenderer(self.ctx)
         self.frame_count = 0

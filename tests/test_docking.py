@@ -1,0 +1,247 @@
+"""The panes a teacher rearranges: the arrangement as data (viewer.arrangement), where each
+pane lands (viewer.docking.rects, with no ImGui), and, offscreen, Dear ImGui's docking
+doing what that says, dragging a divider or a tab, hiding a pane, and a session keeping it."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+
+import pytest
+
+import tracer
+from tracer.table import SceneError
+from viewer.arrangement import Arrangement, Split, Tabs, completed, default, from_data, leaves, same
+from viewer.docking import SPLITTER, rects
+
+FULL = ("scene", "image", "controls", "inspector", "tree")
+
+
+# ---- the arrangement as data -----------------------------------------------------------------
+
+@pytest.mark.parametrize("size, scale", [((1600, 900), 1.0), ((1280, 720), 1.5), ((800, 450), 2.0)])
+def test_the_default_tiles_the_area_and_widens_the_right_column_with_the_text(size, scale):
+    area = (0.0, 21.0, float(size[0]), size[1] - 21.0)
+    at = rects(default(*size, scale), area)
+    assert set(at) == set(FULL)
+    covered = sum(w * h for _, _, w, h in at.values())
+    x, y, w, h = area
+    # the panes cover the area but for the splitters: 2 across, and 1 under each column's top row
+    assert covered == pytest.approx(w * h - SPLITTER * h * 2 - SPLITTER * (w - at["controls"][2] - SPLITTER), abs=2 * h)
+    for a in at.values():
+        for b in at.values():
+            if a is not b:
+                assert a[0] + a[2] <= b[0] or b[0] + b[2] <= a[0] or a[1] + a[3] <= b[1] or b[1] + b[3] <= a[1]
+    wider = rects(default(*size, scale * 1.2), area)["controls"][2]
+    assert wider >= at["controls"][2] and wider <= 0.45 * size[0] + 1
+
+
+def test_a_hidden_pane_gives_its_room_to_the_other_part_of_its_split():
+    arrangement, area = default(1600, 900), (0.0, 21.0, 1600.0, 879.0)
+    at, without = rects(arrangement, area), rects(arrangement, area, hidden={"tree"})
+    assert "tree" not in without
+    x, y, w, h = at["inspector"]
+    assert without["inspector"] == (x, y, at["tree"][0] + at["tree"][2] - x, h)
+    assert without["scene"] == at["scene"]
+
+
+def test_a_pane_the_arrangement_leaves_out_goes_back_beside_its_default_neighbour():
+    only_two = Arrangement(Split("x", 0.7, Tabs(("scene", "image")), Tabs(("controls",))))
+    full = completed(only_two, FULL, (), 1600, 900)
+    assert sorted(leaves(full.root)) == sorted(FULL)
+    lesson_gone = completed(default(1600, 900, lesson=True), FULL, (), 1600, 900)
+    assert "lesson" not in set(leaves(lesson_gone.root))
+    assert same(lesson_gone, default(1600, 900))
+
+
+def test_an_arrangement_goes_through_a_session_and_comes_back_the_same(tmp_path):
+    from viewer.session import load_session, save_session
+
+    mine = Arrangement(Split("x", 0.6, Split("y", 0.5, Tabs(("scene", "tree"), "tree"), Tabs(("image",))),
+                             Tabs(("controls", "inspector"))), floating=(("lesson", (900.0, 80.0, 500.0, 400.0)),))
+    scene = tracer.load_scene(tracer.DEFAULT_SCENE)
+    path = save_session(tmp_path / "s.json", scene, arrangement=mine, hidden=("tree",))
+    back = load_session(path)
+    assert same(back.arrangement, mine) and back.hidden == ("tree",)
+    layout = json.loads(path.read_text())["layout"]
+    assert layout["panes"]["parts"][0]["parts"][0] == {"tabs": ["scene", "tree"], "front": "tree"}
+    default_one = load_session(save_session(tmp_path / "d.json", scene))
+    assert default_one.arrangement is None and default_one.hidden == ()
+
+
+@pytest.mark.parametrize("panes, floating, message", [
+    ({"tabs": ["scene", "sky"]}, None, "layout.panes: tabs must name panes among scene, image, controls, inspector, tree, lesson, got 'sky'"),
+    ({"split": "x", "at": 1.5, "parts": [{"tabs": ["scene"]}, {"tabs": ["image"]}]}, None, "layout.panes: at must be < 1"),
+    ({"split": "z", "at": 0.5, "parts": [{"tabs": ["scene"]}, {"tabs": ["image"]}]}, None, "layout.panes: split must be one of x, y, got 'z'"),
+    ({"split": "x", "at": 0.5, "parts": [{"tabs": ["scene"]}]}, None, "layout.panes: parts must be a list of two parts"),
+    ({"split": "x", "at": 0.5, "parts": [{"tabs": ["scene"]}, {"tabs": ["scene"]}]}, None,
+     "layout.panes.parts[1]: tabs has 'scene', which is already placed"),
+    ({"tabs": ["scene"]}, {"scene": [0, 0, 10, 10]}, "layout.floating: scene is also docked in layout.panes"),
+    ({"tabs": ["scene"]}, {"image": [0, 0, -1, 10]}, "layout.floating: image must have a width and a height above 0"),
+    ({"tabs": ["scene"], "width": 3}, None, "layout.panes: unknown key 'width'"),
+])
+def test_a_bad_arrangement_is_refused_naming_the_key(panes, floating, message):
+    with pytest.raises(SceneError) as caught:
+        from_data("s.json", panes, floating)
+    assert str(caught.value).startswith(f"s.json: {message}")
+
+
+# ---- Dear ImGui's docking does what the arrangement says ---------------------------------------
+
+@contextlib.contextmanager
+def docked_viewer(size=(1600, 900), lesson=None, state=None):
+    from conftest import gl_target
+    from viewer.app import Viewer
+    from viewer.state import ViewerState
+
+    own = state is None
+    state = state or ViewerState(tracer.load_scene(tracer.DEFAULT_SCENE).with_settings(width=64, height=48))
+    try:
+        with gl_target(size) as target:
+            viewer = Viewer(state, lesson)
+            try:
+                yield target, viewer
+            finally:
+                viewer.close()
+    finally:
+        if own:
+            state.close()
+
+
+def frames(target, viewer, n=4):
+    for _ in range(n):
+        target.draw_frame(viewer.frame)
+
+
+def window_rect(pane):
+    from imgui_bundle import imgui
+
+    window = imgui.internal.find_window_by_name(f"###{pane}")
+    return (window.pos.x, window.pos.y, window.size.x, window.size.y)
+
+
+@pytest.mark.parametrize("size, scale", [((1600, 900), 1.0), ((1280, 720), 1.5)])
+def test_the_panes_land_where_rects_says_with_no_imgui(size, scale):
+    from viewer.app import layout_for
+
+    with docked_viewer(size) as (target, viewer):
+        viewer.state.font_scale = scale
+        frames(target, viewer)
+        expected = layout_for(*size, scale)
+        assert viewer.layout.scene == expected.scene          # the 3D view itself, under its tab
+        for pane, field in (("image", "image"), ("controls", "controls"), ("inspector", "inspector"), ("tree", "diagram")):
+            assert window_rect(pane) == getattr(expected, field), pane
+
+
+def drag(target, viewer, start, end, steps=6):
+    io = target.io
+    io.add_mouse_pos_event(*start)
+    frames(target, viewer, 2)
+    io.add_mouse_button_event(0, True)
+    frames(target, viewer, 2)
+    for k in range(1, steps + 1):
+        io.add_mouse_pos_event(start[0] + (end[0] - start[0]) * k / steps, start[1] + (end[1] - start[1]) * k / steps)
+        frames(target, viewer, 2)
+    io.add_mouse_button_event(0, False)
+    frames(target, viewer, 4)
+
+
+def test_dragging_a_divider_is_kept_in_the_state_and_in_the_session(tmp_path):
+    with docked_viewer() as (target, viewer):
+        frames(target, viewer)
+        state = viewer.state
+        assert state.panes.arrangement is None                 # the default, until the teacher drags
+        x, y, w, h = window_rect("controls")
+        drag(target, viewer, (x - SPLITTER / 2, y + h / 2), (x - 200, y + h / 2))
+        assert window_rect("controls")[2] == pytest.approx(w + 200, abs=2)
+        assert state.panes.arrangement is not None
+        state.save_session(tmp_path / "s.json")
+    saved = json.loads((tmp_path / "s.json").read_text())["layout"]["panes"]
+    assert saved["split"] == "x" and saved["at"] == pytest.approx((x - 200 - SPLITTER) / (1600 - SPLITTER), abs=0.003)
+    with docked_viewer() as (target, viewer):                  # another viewer opens the session
+        assert viewer.state.open_session(tmp_path / "s.json")
+        frames(target, viewer)
+        assert window_rect("controls")[2] == pytest.approx(w + 200, abs=2)
+
+
+def test_a_tab_dragged_out_floats_and_dropped_on_another_pane_joins_its_tabs():
+    from imgui_bundle import imgui
+
+    with docked_viewer() as (target, viewer):
+        frames(target, viewer)
+        io, tab = target.io, imgui.internal.find_window_by_name("###tree")
+        x, y = tab.pos.x + 30, tab.pos.y + 10                 # on its tab, at the top of its window
+        io.add_mouse_pos_event(x, y)
+        frames(target, viewer, 2)
+        io.add_mouse_button_event(0, True)
+        for k in range(1, 5):                                  # pulled out: it floats
+            io.add_mouse_pos_event(x - 40 * k, y + 20 * k)
+            frames(target, viewer, 2)
+        floating = dict(viewer.state.panes.arrangement.floating)
+        assert "tree" in floating and "tree" not in viewer.state.panes.arrangement.docked()
+        ix, iy, iw, ih = window_rect("inspector")              # which now has the whole bottom row
+        assert iw > 1100
+        for k in range(1, 7):                                  # over the middle of the inspector: its tabs
+            io.add_mouse_pos_event(x - 160 + (ix + iw / 2 - x + 160) * k / 6, y + 80 + (iy + ih / 2 - y - 80) * k / 6)
+            frames(target, viewer, 2)
+        io.add_mouse_button_event(0, False)
+        frames(target, viewer, 6)
+        arrangement = viewer.state.panes.arrangement
+        tabs = [leaf for leaf in _tab_leaves(arrangement.root) if "tree" in leaf.panes]
+        assert arrangement.floating == () and tabs and tabs[0].panes == ("inspector", "tree")
+        assert window_rect("tree") == window_rect("inspector")   # one place, two tabs
+
+
+def _tab_leaves(node):
+    if isinstance(node, Tabs):
+        yield node
+    else:
+        yield from _tab_leaves(node.first)
+        yield from _tab_leaves(node.second)
+
+
+def test_a_hidden_pane_leaves_its_room_and_comes_back_where_it_was():
+    with docked_viewer() as (target, viewer):
+        frames(target, viewer)
+        before = window_rect("inspector")
+        viewer.state.panes.set_shown("tree", False)
+        frames(target, viewer)
+        x, y, w, h = window_rect("inspector")
+        assert (x, y, h) == (before[0], before[1], before[3]) and w > before[2] + 400
+        viewer.state.panes.set_shown("tree", True)
+        frames(target, viewer)
+        assert window_rect("inspector") == before
+
+
+def test_reset_gives_the_default_back():
+    with docked_viewer() as (target, viewer):
+        frames(target, viewer)
+        before = window_rect("controls")
+        x, y, w, h = before
+        drag(target, viewer, (x - SPLITTER / 2, y + h / 2), (x - 150, y + h / 2))
+        assert window_rect("controls") != before
+        viewer.state.panes.reset()
+        frames(target, viewer)
+        assert window_rect("controls") == before and viewer.state.panes.arrangement is None
+
+
+def test_the_docs_example_loads_and_a_session_s_front_tab_is_the_one_shown(tmp_path):
+    """docs/viewer.md's example layout, opened in a viewer: the tree is a tab behind the
+    inspector, and with "front": "tree" it is the tree that shows."""
+    import re
+    from pathlib import Path
+
+    from imgui_bundle import imgui
+
+    text = (Path(__file__).parent.parent / "docs" / "viewer.md").read_text()
+    example = json.loads("{" + re.search(r"```json\n(.*?)```", text, re.S).group(1) + "}")
+    example["layout"]["panes"]["parts"][0]["parts"][1]["front"] = "tree"
+    session = tmp_path / "s.json"
+    session.write_text(json.dumps({"raytree_session": 1, **example}))
+    with docked_viewer() as (target, viewer):
+        assert viewer.state.open_session(session), viewer.state.message
+        frames(target, viewer, 6)
+        tree = imgui.internal.find_window_by_name("###tree")
+        assert tree.dock_node is not None and tree.dock_node.visible_window.name.endswith("###tree")
+        assert window_rect("tree") == window_rect("inspector")
+        assert window_rect("controls")[2] == pytest.approx(0.3 * 1598, abs=2)
