@@ -245,3 +245,19 @@ def test_the_docs_example_loads_and_a_session_s_front_tab_is_the_one_shown(tmp_p
         assert tree.dock_node is not None and tree.dock_node.visible_window.name.endswith("###tree")
         assert window_rect("tree") == window_rect("inspector")
         assert window_rect("controls")[2] == pytest.approx(0.3 * 1598, abs=2)
+
+
+def test_raytree_view_refuses_a_bad_session_before_any_window(tmp_path, monkeypatch):
+    from conftest import run_raytree
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    bad = tmp_path / "s.json"
+    bad.write_text(json.dumps({"raytree_session": 1, "scene_file": str(tracer.DEFAULT_SCENE), "layout": {"hidden": ["sky"]}}))
+    status, _, err = run_raytree(["view", bad])
+    assert status == 2
+    assert err.strip() == (f"raytree: {bad}: layout: hidden must name panes among scene, image, controls, inspector, "
+                           "tree, lesson, got 'sky'")
+    good = tmp_path / "g.json"
+    good.write_text(json.dumps({"raytree_session": 1, "scene_file": str(tracer.DEFAULT_SCENE), "layout": {"hidden": ["tree"]}}))
+    status, _, err = run_raytree(["view", good])
+    assert status == 2 and "no display to open a window on" in err       # read, then it needs a display

@@ -38,20 +38,29 @@ def _scene(name: str | None) -> tracer.Scene:
 
 def view(argv: list[str]) -> int:
     p = Parser(prog="raytree view", description="The interactive viewer (GLFW window).")
-    p.add_argument("scene", nargs="?", help="scene file (TOML); default: the built-in Whitted scene")
+    p.add_argument("scene", nargs="?", help="scene file (TOML) or a saved session (.json: its scene, pixel, "
+                   "view and pane layout); default: the built-in Whitted scene")
     p.add_argument("--size", type=_size, default=(1600, 900), help="window size WxH (default 1600x900)")
     p.add_argument("--pixel", nargs=2, type=int, metavar=("I", "J"), help="select this pixel first")
     p.add_argument("--frames", type=int, help=argparse.SUPPRESS)       # tests: stop after N frames
     p.add_argument("--seconds", type=float, help=argparse.SUPPRESS)    # tests: stop after S seconds
     p.add_argument("--screenshot", help=argparse.SUPPRESS)             # tests: save the last frame
     args = p.parse_args(argv)
-    scene = _scene(args.scene)
+    session = args.scene is not None and Path(args.scene).suffix.lower() == ".json"
+    if session:
+        from viewer.session import load_session  # noqa: PLC0415
+
+        scene = load_session(args.scene).scene     # a bad session: one line naming the file and key
+    else:
+        scene = _scene(args.scene)
     for warning in scene.warnings:
         print(f"raytree: warning: {warning}", file=sys.stderr)
     need_display("raytree view")
     from viewer.state import ViewerState  # noqa: PLC0415
 
     def start(state):
+        if session:
+            state.open_session(args.scene)
         if args.pixel:
             state.select_pixel(tuple(args.pixel))
     return run_window(lambda: ViewerState(scene), args, start)
