@@ -333,3 +333,28 @@ def test_idle_renderer():
         assert r.wait(0) and r.version == 0 and r.image.shape == (0, 0, 3)
         p = r.progress
         assert p.state == "idle" and not p.done and p.fraction == 0.0
+
+
+def test_each_pass_after_the_first_says_how_much_it_changed_the_image_shown(renderer, small):
+    """spp 1: one change, the full image against the coarse blocks, in 8-bit levels of the
+    displayed image, computed here from tracer.render on its own; spp 9: one per pass after
+    the first, and a jittered image settles (its last changes are smaller than its first)."""
+    from tracer.output import to_8bit
+
+    scene = small.with_settings(samples_per_pixel=1)
+    renderer.start(scene)
+    assert renderer.wait(120)
+    (change,) = renderer.progress.changes
+    image = tracer.render(scene).image
+    blocks = np.repeat(np.repeat(image[::COARSE_BLOCK, ::COARSE_BLOCK], COARSE_BLOCK, 0), COARSE_BLOCK, 1)
+    blocks = blocks[:image.shape[0], :image.shape[1]]
+    gamma = scene.render.gamma
+    difference = to_8bit(image, gamma).astype(int) - to_8bit(blocks, gamma).astype(int)
+    assert change.name == "full" and change.largest == np.abs(difference).max()
+    assert change.rms == pytest.approx(np.sqrt((difference ** 2).mean()), rel=1e-12)
+    jittered = small.with_settings(samples_per_pixel=9, sampler="jitter")
+    renderer.start(jittered)
+    assert renderer.wait(120)
+    changes = renderer.progress.changes
+    assert [c.name for c in changes] == ["full"] + [f"sample {m}/9" for m in range(2, 10)]
+    assert np.mean([c.rms for c in changes[-3:]]) < np.mean([c.rms for c in changes[1:4]])

@@ -202,3 +202,23 @@ def test_135_fast_up_presses_in_the_window_stop_when_the_keys_stop(xvfb_display,
     print(f"after 135 Up presses: pixel {first}, 3 s later {second}")
     assert first == second, f"the pixel went on stepping: {first} then {second}"
     assert first[0] == 160 and 200 - 135 < first[1] < 200, first
+
+
+def test_the_controls_plot_how_much_each_pass_changed_the_image():
+    """16 jittered samples: the Rendering section plots one point per pass after the first
+    and the one-level line (implot); with one sample there is one point, and the line."""
+    from viewer.panels import PLOT_LINE
+    from viewer.snapshot import Options, snap_scene
+
+    with gl_target((64, 64)):
+        pass                                          # skips unless EGL on llvmpipe works here
+    scene = tracer.load_scene().with_settings(width=96, height=72)
+    line = (np.array(PLOT_LINE["light"][:3]) * 255).round()
+    counts = {}
+    for spp in (1, 16):
+        shot = snap_scene(scene.with_settings(samples_per_pixel=spp, sampler="jitter"), Options((1600, 900), theme="light"))
+        controls = layout_for(1600, 900).controls
+        counts[spp] = colour_count(shot.rgb, controls, line, 30)
+        assert len(shot.data["image.u8"]) and counts[spp] > 100, f"no one-level line at spp {spp}"
+    marker = np.array([0x4C, 0x72, 0xB0])          # implot's first colour (light), the changes' line
+    assert colour_count(shot.rgb, controls, marker, 40) > 50

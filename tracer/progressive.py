@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tracer import tracing
+from tracer.output import to_8bit
 from tracer.pack import pack
 from tracer.scene import Scene
 from tracer.tracing import RayCounts
@@ -141,6 +142,17 @@ class BatchSizer:
 
 
 @dataclass(frozen=True)
+class PassChange:
+    """How much one pass changed the image as shown: the RMS and the largest difference
+    from the image the pass before left, in 8-bit levels of the displayed (gamma-corrected)
+    image. Below one level, more samples change little a student can see."""
+
+    name: str
+    rms: float
+    largest: int
+
+
+@dataclass(frozen=True)
 class Progress:
     """Where a job stands; ``state`` is idle, starting (pack and compile), running, done, cancelled or failed."""
 
@@ -156,6 +168,7 @@ class Progress:
     done: bool = False
     error: BaseException | None = None
     rays: RayCounts = field(default_factory=RayCounts)
+    changes: tuple[PassChange, ...] = ()   # one for each pass after the first, so far
 
 
 @dataclass
@@ -174,6 +187,7 @@ class _Job:
     ended: float | None = None
     error: BaseException | None = None
     rays: RayCounts = field(default_factory=RayCounts)
+    changes: list[PassChange] = field(default_factory=list)
 
     @property
     def finished(self) -> bool:
@@ -282,7 +296,7 @@ class ProgressiveRenderer:
                 fraction=1.0 if job.state == "done" else fraction,
                 rays_per_second=job.rays.total / job.trace_seconds if job.trace_seconds > 0 else 0.0,
                 seconds_elapsed=now - job.started, seconds_left=left, done=job.state == "done",
-                error=job.error, rays=RayCounts(**vars(job.rays)))
+                error=job.error, rays=RayCounts(**vars(job.rays)), changes=tuple(job.changes))
 
     def __enter__(self) -> ProgressiveRenderer:
         return self
@@ -331,6 +345,7 @@ class ProgressiveRenderer:
             job.passes, job.work_total, job.state = len(passes), width * height * spp, "running"
             job.running_since = time.perf_counter()
         every = None                                # the "all" pixel list, made once for all sample passes
+        shown = None                                # the image as the last pass left it, in 8-bit levels
         for index, p in enumerate(passes):
             with self._cond:
                 if self._stale(job):
@@ -347,6 +362,7 @@ class ProgressiveRenderer:
                 display.reshape(height, width, 3)[:] = blocks[:height, :width]
                 if not self._publish(job, display.reshape(height, width, 3)):
                     return
+            shown = self._record_change(job, p, display.reshape(height, width, 3), shown)
         final = sums.reshape(height, width, 3) / spp   # as render(): Σ over samples 0..s−1, then / s
         self._publish(job, final, done=True)
 
@@ -393,6 +409,17 @@ class ProgressiveRenderer:
             sums[flat] += out
         if p.which != "grid":
             display[a:b] = sums[a:b] / (p.sample + 1)
+
+    def _record_change(self, job: _Job, p: Pass, display: np.ndarray, before: np.ndarray | None) -> np.ndarray:
+        """The pass's :class:`PassChange` (none for the first); returns the image it left, in levels."""
+        levels = to_8bit(display, job.scene.render.gamma).astype(np.int16)
+        if before is not None:
+            difference = levels - before
+            change = PassChange(p.name, float(np.sqrt(np.mean(difference.astype(np.float64) ** 2))),
+                                int(np.abs(difference).max(initial=0)))
+            with self._cond:
+                job.changes.append(change)
+        return levels
 
     def _publish(self, job: _Job, display: np.ndarray, done: bool = False) -> bool:
         """Hand the UI a copy of ``display`` (copied outside the lock); False if the job is stale."""

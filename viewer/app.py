@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 
 import moderngl
-from imgui_bundle import imgui
+from imgui_bundle import imgui, implot
 
 from tracer.output import to_8bit
 from viewer import lesson_panel, menus, panels, tree_panels
@@ -148,6 +148,7 @@ class Viewer:
             self.lesson.advance(imgui.get_io().delta_time)
         if self._drawn.get("theme") != state.theme:
             (imgui.style_colors_light if state.theme == "light" else imgui.style_colors_dark)()
+            (implot.style_colors_light if state.theme == "light" else implot.style_colors_dark)()
             self._drawn["theme"] = state.theme
         io = imgui.get_io()
         self.scale = io.display_framebuffer_scale.x or 1.0
@@ -298,7 +299,7 @@ class Viewer:
         tree_panels.scene_labels(self.state, labels, self.view, self.proj, (x, y, w, h))
         if self.lesson is not None:                  # lessons: the step's labels and pointers
             lesson_panel.annotations(self.lesson, self.view, self.proj, (x, y, w, h))
-        if self.pane is None:                        # alone (a slide), the pane needs no how-to
+        if self.pane is None and not self.state.projector:   # alone (a slide) or projected: no how-to
             imgui.set_cursor_screen_pos((x + 8, y + 6))
             imgui.push_text_wrap_pos(w - 8)          # wraps in a narrow pane or with large text
             imgui.text_disabled("3D scene: drag to orbit, right-drag to pan, wheel to zoom; V: view from the eye")

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from imgui_bundle import imgui
+from imgui_bundle import imgui, implot
 
 from viewer.docking import window_name
 from viewer.explain import rgb
@@ -26,6 +26,7 @@ MATERIAL_SLIDERS = (("ka", 0.0, 1.0), ("kd", 0.0, 1.0), ("ks", 0.0, 1.0), ("kr",
                     ("ior", 0.01, 2.5), ("shininess", 0.0, 256.0))
 CLAMP = imgui.SliderFlags_.always_clamp      # Ctrl+click typing stays in the slider's range
 WIDEST_LABELS = ("window wl wr wb wt", "min_contribution", "samples per pixel", "L0 intensity")
+PLOT_LINE = {"dark": (0.9, 0.6, 0.2, 1.0), "light": (0.75, 0.3, 0.0, 1.0)}   # the one-level line
 REFUSAL_LINES = 5                            # the panel's last lines, kept for a refusal
 REFUSAL_COLOUR = {"dark": imgui.ImVec4(1.0, 0.45, 0.3, 1.0), "light": imgui.ImVec4(0.75, 0.15, 0.0, 1.0)}
 
@@ -160,6 +161,44 @@ def _rendering(state) -> None:
     changed, jitter = imgui.checkbox("jittered samples", r.sampler == "jitter")
     if changed:
         state.set_render(sampler="jitter" if jitter else "grid")
+    convergence_plot(state.progressive.progress, state.theme)
+
+
+def convergence_plot(progress, theme: str) -> None:
+    """How much each pass changed the image as shown (8-bit levels, RMS, log scale) while it
+    converges: once under one level, more samples change little a student could see."""
+    changes = progress.changes
+    imgui.text_disabled("image change per pass, 8-bit levels (RMS):")
+    height = 7 * imgui.get_text_line_height_with_spacing()
+    flags = implot.Flags_.no_legend | implot.Flags_.no_menus | implot.Flags_.no_box_select | implot.Flags_.no_mouse_text
+    if not implot.begin_plot("##convergence", (-1, height), flags):
+        return
+    rms = [max(c.rms, 1e-2) for c in changes]
+    implot.setup_axes("pass", "")
+    implot.setup_axis_scale(implot.ImAxis_.y1, implot.Scale_.log10)
+    # fixed limits (a few passes, then all of them; one level and every point in view)
+    last = max(len(changes) + 2, 5)
+    implot.setup_axis_limits(implot.ImAxis_.x1, 1.0, float(last), implot.Cond_.always)
+    step = max(1, last // 8)                         # whole passes, at most about 8 ticks
+    implot.setup_axis_ticks(implot.ImAxis_.x1, [float(k) for k in range(step, last + 1, step)])
+    implot.setup_axis_limits(implot.ImAxis_.y1, min([0.5, *rms]) / 2, max([2.0, *rms]) * 2, implot.Cond_.always)
+    implot.setup_axis_format(implot.ImAxis_.x1, "%g")
+    one = implot.Spec()
+    one.flags, one.line_color, one.line_weight = implot.InfLinesFlags_.horizontal, imgui.ImVec4(*PLOT_LINE[theme]), 2.0
+    implot.plot_inf_lines("one level", np.array([1.0]), one)
+    implot.plot_text("1 level", 2.0, 1.0, (imgui.calc_text_size("1 level").x / 2 + 4, -imgui.get_text_line_height() / 2))
+    if changes:
+        xs = np.arange(2, len(changes) + 2, dtype=np.float64)        # pass 1 (coarse) has no before
+        ys = np.array(rms)
+        line = implot.Spec()
+        line.marker, line.marker_size, line.line_weight = implot.Marker_.circle, 3.0, 2.0
+        implot.plot_line("RMS change", xs, ys, line)
+        if implot.is_plot_hovered():
+            k = int(round(implot.get_plot_mouse_pos().x)) - 2
+            if 0 <= k < len(changes):
+                c = changes[k]
+                imgui.set_tooltip(f"pass {k + 2} ({c.name}): RMS {c.rms:.2f} levels, largest {c.largest}")
+    implot.end_plot()
 
 
 def _material(state, name: str, m) -> None:

@@ -22,7 +22,7 @@ from typing import Callable
 
 import moderngl
 import numpy as np
-from imgui_bundle import imgui
+from imgui_bundle import imgui, implot
 
 from viewer.fonts import load_fonts
 
@@ -50,6 +50,7 @@ class GLTarget:
         self.io = imgui.get_io()
         self.io.set_ini_filename(None)  # no imgui.ini written into the working directory
         self.io.config_flags |= imgui.ConfigFlags_.docking_enable   # panes the teacher rearranges
+        self.implot_context = implot.create_context()                # the convergence plot
         self.fonts = load_fonts(self.io)
         self.renderer = ImGuiRenderer(self.ctx)
         self.frame_count = 0
@@ -72,6 +73,7 @@ class GLTarget:
         up: the next frame can be drawn.
         """
         imgui.set_current_context(self.imgui_context)
+        implot.set_current_context(self.implot_context)
         self._update_io()
         width, height = self.framebuffer_size()
         self.fbo.use()
@@ -127,6 +129,7 @@ class GLTarget:
         if getattr(self, "imgui_context", None) is not None:
             imgui.set_current_context(self.imgui_context)
             self.renderer.release()
+            implot.destroy_context(self.implot_context)
             imgui.destroy_context(self.imgui_context)
             self.imgui_context = None
         self._close_gl()
