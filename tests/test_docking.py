@@ -261,3 +261,23 @@ def test_raytree_view_refuses_a_bad_session_before_any_window(tmp_path, monkeypa
     good.write_text(json.dumps({"raytree_session": 1, "scene_file": str(tracer.DEFAULT_SCENE), "layout": {"hidden": ["tree"]}}))
     status, _, err = run_raytree(["view", good])
     assert status == 2 and "no display to open a window on" in err       # read, then it needs a display
+
+
+def test_a_floating_3d_pane_sits_where_the_arrangement_says_and_shows_the_scene_over_the_others():
+    """Floating, the 3D view is drawn into a texture its window shows, so it covers the
+    panes under it (docked, it is drawn straight into the frame under the UI)."""
+    from viewer.app import panes_of
+    from viewer.arrangement import completed
+
+    with docked_viewer() as (target, viewer):
+        frames(target, viewer)
+        arrangement = completed(default(1600, 900), tuple(p for p in panes_of(False) if p != "scene"), (), 1600, 900)
+        floating = (700.0, 300.0, 500.0, 400.0)
+        viewer.state.panes.load(Arrangement(arrangement.root, (("scene", floating),)))
+        frames(target, viewer, 6)
+        assert window_rect("scene") == floating
+        x, y, w, h = viewer.layout.scene                        # the view, under its title bar
+        assert (x, x + w) == (700.0, 1200.0) and y > 300 and y + h == 700.0
+        rgb = target.read_rgb()
+        red = (abs(rgb[int(y):int(y + h), int(x):int(x + w)].astype(int) - (230, 26, 26)).max(axis=2) < 60).sum()
+        assert red > 2000, "the floor's red squares are not in the floating 3D pane"

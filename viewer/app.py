@@ -33,8 +33,9 @@ ARROWS = ((imgui.Key.left_arrow, "left"), (imgui.Key.right_arrow, "right"),
 ANY_POPUP = imgui.PopupFlags_.any_popup_id | imgui.PopupFlags_.any_popup_level
 #: The panes one can draw alone over the whole frame (``raytree snapshot --pane``).
 PANES = ("scene", "image", "tree", "inspector", "lesson")
-SCENE_FLAGS = imgui.WindowFlags_.no_scrollbar | imgui.WindowFlags_.no_scroll_with_mouse
-TARGET_STEP = 256          # pixels: the 3D view's framebuffer grows by this much at a time
+SCENE_FLAGS = (imgui.WindowFlags_.no_scrollbar | imgui.WindowFlags_.no_scroll_with_mouse
+               | imgui.WindowFlags_.no_background)       # the 3D view covers it: no fill under it
+TARGET_STEP = 64           # pixels: the 3D view's framebuffer is a whole number of these
 
 
 @dataclasses.dataclass
@@ -99,7 +100,7 @@ class Viewer:
         self.pane = pane                         # None: the whole frame; else that pane alone
         self.expand = expand                     # snapshots: this ray of the inspector is shown open
         self.markdown = lesson_panel.Markdown() if lesson is not None else None
-        self._ctx = self._fbo = None
+        self._ctx = self._fbo = self._scene_due = None
         self.scale = 1.0                         # framebuffer pixels per point
         self.docking = Docking()
         self.renderer: SceneRenderer | None = None
@@ -131,8 +132,9 @@ class Viewer:
     # ---- the frame -----------------------------------------------------------------------
 
     def frame(self, ctx: moderngl.Context, fbo: moderngl.Framebuffer, width: int, height: int):
-        """Draw one whole frame: every pane an ImGui window (the 3D pane's view drawn with GL
-        into a texture it shows), docked as the arrangement has them. Returns "quit" or
+        """Draw one whole frame: every pane an ImGui window, docked as the arrangement has
+        them, the 3D pane's view drawn with GL under the UI (into a texture it shows, when
+        that pane floats over others). Returns "quit" or
         "fullscreen" when a key asked for it. ``shot_due`` says whether the window loop
         should read this frame for "Save frame as PNG": the first frame after the request
         that began with no menu open (so no menu is in the picture)."""
@@ -158,9 +160,11 @@ class Viewer:
             return self._keys()
         size = io.display_size.x, io.display_size.y
         self._upload_image()
+        self._scene_due = None
         if self.pane is not None:                    # one pane alone (a slide), no menu bar
             self.layout = pane_layout(self.pane, *size)
             self._draw_pane(self.pane, getattr(self.layout, "diagram" if self.pane == "tree" else self.pane))
+            self._draw_scene_under(height)
             return self._keys()
         menus.menu_bar(state, self.lesson is not None)
         if state.scene_only:                         # key 3: the 3D pane alone
@@ -168,6 +172,7 @@ class Viewer:
             self._draw_pane("scene", self.layout.scene)
         else:
             self._docked(size)
+        self._draw_scene_under(height)
         if state.show_help:
             menus.help_window()
         menus.open_dialog(state)
@@ -187,6 +192,7 @@ class Viewer:
         self.docking.dock_space(arrangement, (0.0, top, size[0], size[1] - top), key)
         self.layout = layout_for(*size, state.font_scale, lesson=lesson, arrangement=chosen, hidden=hidden)
         for pane in shown:
+            self.docking.place(pane)                 # a floating pane: its rectangle, after a build
             self._draw_pane(pane, None)
         self.docking.select_fronts()
         now = self.docking.read(shown)
@@ -224,9 +230,9 @@ class Viewer:
         scene = self.state.scene
         self.renderer.set_window_image(to_8bit(image, scene.render.gamma), scene.camera.window_corners_world())
 
-    def _draw_scene(self, rect) -> moderngl.Texture:
-        """The 3D view of ``rect`` (points) drawn with GL into a texture of its size in pixels."""
-        state, renderer, scale = self.state, self.renderer, self.scale
+    def _scene_layers(self) -> None:
+        """Upload what changed of the 3D pane's geometry, frame, rays and lesson lines."""
+        state, renderer = self.state, self.renderer
         if self._changed("geometry", state.geometry_revision):
             renderer.set_scene(state.scene)
         lesson = self.lesson
@@ -239,31 +245,50 @@ class Viewer:
             renderer.set_lines("rays", state.ray_lines().scaled(state.line_scale), see_through=True)
         if lesson is not None and self._changed("lesson", (lesson.revision, id(state.traced), state.theme)):
             renderer.set_lines("lesson", lesson_panel.lines(lesson, state.theme), see_through=True)   # lessons
+
+    def _draw_scene_under(self, height: int) -> None:
+        """The 3D view straight into the frame at its pane, under the UI (which ImGui draws
+        after this frame's panes): the pane has no background, so the view shows through."""
+        if self._scene_due is None:
+            return
+        x, y, w, h = self._scene_due
+        s = self.scale
+        viewport = (int(x * s), int(height - (y + h) * s), int(w * s), int(h * s))
+        # Line widths are in points, as ImGui's are: a HiDPI (or --scale) frame draws them thicker.
+        self.renderer.draw(viewport, self.view, self.proj, BACKGROUND[self.state.theme], width_scale=s)
+
+    def _draw_scene_texture(self, rect):
+        """The 3D view of ``rect`` (points) drawn into a texture of its size in pixels, for a
+        floating 3D pane (another pane may lie under it); returns it and its uv corners."""
+        scale = self.scale
         pixels = (max(int(round(rect[2] * scale)), 1), max(int(round(rect[3] * scale)), 1))
         target = self._scene_target(pixels)
         target.use()
-        self.view, self.proj = matrices(state, rect)
-        # Line widths are in points, as ImGui's are: a HiDPI (or --scale) frame draws them thicker.
-        renderer.draw((0, 0, *pixels), self.view, self.proj, BACKGROUND[state.theme], width_scale=scale)
+        self.renderer.draw((0, 0, *pixels), self.view, self.proj, BACKGROUND[self.state.theme], width_scale=scale)
+        target.color_mask = (False, False, False, True)   # opaque where ImGui shows it (blending lowered alpha)
+        target.clear(0.0, 0.0, 0.0, 1.0, viewport=(0, 0, *pixels))
+        target.color_mask = (True, True, True, True)
         self._fbo.use()
         W, H = target.size
         return target.color_attachments[0], (0.0, pixels[1] / H), (pixels[0] / W, 0.0)   # GL's row 0 is the bottom
 
     def _scene_target(self, pixels) -> moderngl.Framebuffer:
-        """The 3D view's framebuffer (RGB, so the view is opaque wherever ImGui shows it); it
-        grows in steps of TARGET_STEP pixels and the view uses its lower-left corner, so that
-        dragging a pane's edge does not make a new one every frame."""
+        """The 3D view's framebuffer (RGBA8), a little larger than the view (which uses its
+        lower-left corner), so that dragging a pane's edge does not make a new one every
+        frame; made anew when too small or much too large (llvmpipe's cost follows the
+        framebuffer's size, not the part drawn)."""
         target = self._drawn.get("scene target")
-        if target is None or target.size[0] < pixels[0] or target.size[1] < pixels[1]:
-            size = tuple(-(-max(p, have) // TARGET_STEP) * TARGET_STEP
-                         for p, have in zip(pixels, target.size if target is not None else (0, 0)))
-            self._release_scene_target()
-            ctx = self._ctx
-            pixels = size
-            colour = ctx.texture(pixels, 3)
-            colour.filter = moderngl.NEAREST, moderngl.NEAREST
-            target = ctx.framebuffer(color_attachments=[colour], depth_attachment=ctx.depth_renderbuffer(pixels))
-            self._drawn["scene target"] = target
+        if target is not None:
+            (w, h), (pw, ph) = target.size, pixels
+            if w >= pw and h >= ph and w * h <= 1.5 * pw * ph:
+                return target
+        size = tuple(-(-p // TARGET_STEP) * TARGET_STEP for p in pixels)
+        self._release_scene_target()
+        ctx = self._ctx
+        colour = ctx.texture(size, 4)
+        colour.filter = moderngl.NEAREST, moderngl.NEAREST
+        target = ctx.framebuffer(color_attachments=[colour], depth_attachment=ctx.depth_renderbuffer(size))
+        self._drawn["scene target"] = target
         return target
 
     def _release_scene_target(self) -> None:
@@ -283,8 +308,13 @@ class Viewer:
         origin, avail = imgui.get_cursor_screen_pos(), imgui.get_content_region_avail()
         x, y, w, h = origin.x, origin.y, max(avail.x, 1.0), max(avail.y, 1.0)
         self.layout.scene = (x, y, w, h)             # the view as drawn (the arrangement's, docked)
-        texture, uv0, uv1 = self._draw_scene(self.layout.scene)
-        imgui.get_window_draw_list().add_image(imgui.ImTextureRef(texture.glo), (x, y), (x + w, y + h), uv0, uv1)
+        self._scene_layers()
+        self.view, self.proj = matrices(self.state, self.layout.scene)
+        if rect is None and not imgui.is_window_docked():    # floating: drawn in a texture it shows
+            texture, uv0, uv1 = self._draw_scene_texture(self.layout.scene)
+            imgui.get_window_draw_list().add_image(imgui.ImTextureRef(texture.glo), (x, y), (x + w, y + h), uv0, uv1)
+        else:                                        # docked or fixed: nothing lies under it
+            self._scene_due = self.layout.scene
         imgui.invisible_button("orbit", (w, h), imgui.ButtonFlags_.mouse_button_left | imgui.ButtonFlags_.mouse_button_right)
         io = imgui.get_io()
         if imgui.is_item_active():

@@ -93,7 +93,7 @@ class Docking:
         self.frames = 0               # since the last build
         self.baseline: Arrangement | None = None   # what ImGui showed once the build settled
         self.arrangement: Arrangement | None = None
-        self.titles: dict[str, str] = {}
+        self.to_place: dict[str, tuple] = {}       # floating panes: their rectangle, on the frame after a build
 
     def dock_space(self, arrangement: Arrangement, area, key) -> bool:
         """Submit the dock space over ``area``; (re)build ``arrangement`` in it when ``key``
@@ -124,7 +124,10 @@ class Docking:
         D.dock_builder_set_node_size(dock_id, size)
         if arrangement.root is not None:
             self._split(dock_id, arrangement.root, (0.0, 0.0, *size))
+        for pane, _ in arrangement.floating:
+            D.dock_builder_dock_window(f"###{pane}", 0)      # out of any node: its own window
         D.dock_builder_finish(dock_id)
+        self.to_place = dict(arrangement.floating)
 
     def _split(self, node_id: int, node, rect) -> None:
         if isinstance(node, Tabs):
@@ -136,6 +139,13 @@ class Docking:
         for child, part, sub in ((result.id_at_dir, first, node.first), (result.id_at_opposite_dir, second, node.second)):
             D.dock_builder_set_node_size(child, (part[2], part[3]))     # exactly what rects() computes
             self._split(child, sub, part)
+
+    def place(self, pane: str) -> None:
+        """Before a floating pane's window begins: where the arrangement puts it, once."""
+        rect = self.to_place.pop(pane, None)
+        if rect is not None:
+            imgui.set_next_window_pos(rect[:2])
+            imgui.set_next_window_size(rect[2:])
 
     def select_fronts(self) -> None:
         """The frame after a build, when the windows are in their nodes: each leaf's front tab."""

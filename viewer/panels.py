@@ -43,7 +43,7 @@ def begin_panel(state, pane: str, rect, title: str | None = None, flags: int = 0
     x, y, w, h = rect
     imgui.set_next_window_pos((x, y))
     imgui.set_next_window_size((w, h))
-    imgui.begin(name, None, FIXED | flags)
+    imgui.begin(f"{name} alone", None, FIXED | flags)    # not the docked window: that keeps its place
 
 
 def controls(state, rect) -> None:
@@ -103,6 +103,8 @@ def _fields(state) -> None:
             if imgui.tree_node(f"{name}"):
                 _material(state, name, m)
                 imgui.tree_pop()
+    if imgui.collapsing_header("Convergence (slides 30-31)", imgui.TreeNodeFlags_.default_open):
+        convergence_plot(state.progressive.progress, state.theme)
 
 
 def _camera(state) -> None:
@@ -161,14 +163,13 @@ def _rendering(state) -> None:
     changed, jitter = imgui.checkbox("jittered samples", r.sampler == "jitter")
     if changed:
         state.set_render(sampler="jitter" if jitter else "grid")
-    convergence_plot(state.progressive.progress, state.theme)
 
 
 def convergence_plot(progress, theme: str) -> None:
     """How much each pass changed the image as shown (8-bit levels, RMS, log scale) while it
     converges: once under one level, more samples change little a student could see."""
     changes = progress.changes
-    imgui.text_disabled("image change per pass, 8-bit levels (RMS):")
+    imgui.text_disabled("how much each pass changed the image, in 8-bit levels (RMS):")
     height = 7 * imgui.get_text_line_height_with_spacing()
     flags = implot.Flags_.no_legend | implot.Flags_.no_menus | implot.Flags_.no_box_select | implot.Flags_.no_mouse_text
     if not implot.begin_plot("##convergence", (-1, height), flags):
