@@ -169,7 +169,9 @@ def convergence_plot(progress, theme: str) -> None:
     """How much each pass changed the image as shown (8-bit levels, RMS, log scale) while it
     converges: once under one level, more samples change little a student could see."""
     changes = progress.changes
-    imgui.text_disabled("how much each pass changed the image, in 8-bit levels (RMS):")
+    imgui.push_style_color(imgui.Col_.text, imgui.get_style_color_vec4(imgui.Col_.text_disabled))
+    imgui.text_wrapped("how much each pass changed the image, in 8-bit levels (RMS):")   # wraps, never cut
+    imgui.pop_style_color()
     height = 7 * imgui.get_text_line_height_with_spacing()
     flags = implot.Flags_.no_legend | implot.Flags_.no_menus | implot.Flags_.no_box_select | implot.Flags_.no_mouse_text
     if not implot.begin_plot("##convergence", (-1, height), flags):
