@@ -7,6 +7,8 @@ import subprocess
 import sys
 import time
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -345,3 +347,23 @@ def test_the_layout_follows_the_text_size_and_can_give_the_3d_pane_the_window():
     assert large.scene[0] + large.scene[2] + large.image[2] + large.controls[2] + 2 * SPLITTER == 1600
     only = layout_for(1600, 900, scene_only=True)
     assert only.scene[2] == 1600 and only.scene[1] + only.scene[3] == 900 and only.image[2] == 0
+
+
+def test_an_edit_of_the_other_tables_keeps_the_objects_and_still_checks_everything():
+    """A slider on the knot scene (96k triangles) does not write the mesh out and read it
+    back: the edited scene holds the very same objects, its warnings are the loader's for
+    the edited scene, and a refusal names the key as before."""
+    from tracer.table import SceneError
+    from viewer.edits import with_camera, with_light, with_material, with_settings
+
+    knot = tracer.load_scene(Path(tracer.DEFAULT_SCENE).parent / "knot.toml")
+    name = next(iter(knot.materials))
+    for edited in (with_material(knot, name, kd=0.3), with_camera(knot, eye=(0.0, 0.0, -6.0)),
+                   with_light(knot, 0, position=(1.0, 5.0, 2.0)), with_settings(knot, max_depth=2)):
+        assert edited.objects is knot.objects
+        assert all(w.startswith("edit: ") for w in edited.warnings)
+    assert with_material(knot, name, kd=0.3).materials[name].kd == 0.3
+    bright = with_material(knot, name, ka=0.9, kd=0.9)     # the loader's surprises, on the edited scene
+    assert any("gives back more light than it receives" in w for w in bright.warnings)
+    with pytest.raises(SceneError, match=r"^edit: \[camera\]: window must have wl < wr"):
+        with_camera(knot, window=(1.0, -1.0, -0.75, 0.75))

@@ -73,8 +73,10 @@ def load_scene(path: str | Path | None = None) -> Scene:
     return parse_scene(data, path)
 
 
-def parse_scene(data: dict, source: str | Path = "<scene>") -> Scene:
-    """Check a parsed TOML document (a dict) and build the :class:`Scene`."""
+def parse_scene(data: dict, source: str | Path = "<scene>", objects: tuple | None = None) -> Scene:
+    """Check a parsed TOML document (a dict) and build the :class:`Scene`. ``objects``:
+    objects already checked (an edit of the other tables), used instead of ``[[object]]``;
+    each must still name a material the tables define."""
     file = str(source)
     base = Path(source).parent if isinstance(source, Path) else Path(".")
     if not isinstance(data, dict):
@@ -98,9 +100,15 @@ def parse_scene(data: dict, source: str | Path = "<scene>") -> Scene:
     lights = tuple(_light(_Table(file, f"light {k}", t, ("position", "intensity")))
                    for k, t in enumerate(_array_of_tables(file, data, "light")))
     materials = _materials(file, data.get("material", {}))
-    objects, warnings = [], []
-    for k, t in enumerate(_array_of_tables(file, data, "object")):
-        objects.append(_object(file, base, k, t, materials, warnings))
+    warnings = []
+    if objects is None:
+        objects = [_object(file, base, k, t, materials, warnings)
+                   for k, t in enumerate(_array_of_tables(file, data, "object"))]
+    for k, obj in enumerate(objects):
+        if obj.material not in materials and obj.material != DEFAULT_MATERIAL_NAME:
+            valid = ", ".join(materials) or "none are defined"
+            raise SceneError(f"{file}: object {k} ({obj.kind}): material names no material '{obj.material}'; "
+                             f"defined: {valid}")
     scene = Scene(camera=camera, image=image, render=render, lights=lights, materials=materials,
                   objects=tuple(objects), source=Path(source) if isinstance(source, Path) else None)
     growth = limits.growth_problem(scene)

@@ -14,8 +14,9 @@ def _f(v):
     return [float(x) for x in v]
 
 
-def scene_to_dict(scene: Scene) -> dict:
-    """The scene as scene-file tables (``parse_scene`` reads it back to an equal scene)."""
+def scene_to_dict(scene: Scene, objects: bool = True) -> dict:
+    """The scene as scene-file tables (``parse_scene`` reads it back to an equal scene);
+    ``objects`` False leaves the objects out (an edit of the other tables keeps them)."""
     cam, r = scene.camera, scene.render
     data = {
         "camera": {"vrp": _f(cam.vrp), "vpn": _f(cam.vpn), "up": _f(cam.up),
@@ -36,7 +37,7 @@ def scene_to_dict(scene: Scene) -> dict:
         if m.checker is not None:
             table["checker"] = {"color2": _f(m.checker.color2), "size": m.checker.size}
         data["material"][name] = table
-    for obj in scene.objects:
+    for obj in scene.objects if objects else ():
         table = {"shape": obj.kind}
         if obj.material in scene.materials:
             table["material"] = obj.material

@@ -10,7 +10,10 @@ checks::
     edit: [camera]: window must have wl < wr and wb < wt, got [1.0, -1.0, -0.75, 0.75]
 
 The new scene keeps the parts the edit did not touch (the same objects): identity tells
-the viewer what to rebuild. Its ``warnings`` are the loader's for the edited scene.
+the viewer what to rebuild. An edit of the camera, the image, the render settings, a
+light or a material leaves the objects out of the tables it reads back (they were checked
+when they came in): a 96k-triangle mesh is not written out and read again for a slider.
+Its ``warnings`` are the loader's for the edited scene.
 """
 
 from __future__ import annotations
@@ -36,11 +39,11 @@ def checked(scene: Scene, where: str = WHERE) -> Scene:
 def with_camera(scene: Scene, **changes) -> Scene:
     """Camera keys: ``vrp``, ``vpn`` or ``angles`` (φ, θ in degrees, slide 3), ``up``,
     ``window`` (wl, wr, wb, wt), ``eye`` (in the VCS)."""
-    tables = scene_to_dict(scene)
+    tables = scene_to_dict(scene, objects=False)
     if "angles" in changes:
         del tables["camera"]["vpn"]              # n from the angles instead
     tables["camera"].update(_plain(changes))
-    loaded = parse_scene(tables, WHERE)
+    loaded = parse_scene(tables, WHERE, scene.objects)
     return dataclasses.replace(scene, camera=loaded.camera, warnings=loaded.warnings)
 
 
@@ -49,10 +52,10 @@ def with_settings(scene: Scene, **changes) -> Scene:
     ``samples_per_pixel``, ``sampler``, ``seed``, ``background``, ``ambient``, ``gamma``)."""
     image = {k: v for k, v in changes.items() if k in IMAGE_KEYS}
     render = {k: v for k, v in changes.items() if k not in IMAGE_KEYS}
-    tables = scene_to_dict(scene)
+    tables = scene_to_dict(scene, objects=False)
     tables["image"].update(_plain(image))
     tables["render"].update(_plain(render))
-    loaded = parse_scene(tables, WHERE)
+    loaded = parse_scene(tables, WHERE, scene.objects)
     return dataclasses.replace(scene, image=loaded.image if image else scene.image,
                                render=loaded.render if render else scene.render, warnings=loaded.warnings)
 
@@ -61,9 +64,9 @@ def with_light(scene: Scene, k: int, **changes) -> Scene:
     """Light keys: ``position``, ``intensity``."""
     if not 0 <= k < len(scene.lights):
         raise ValueError(f"no light {k}; the scene has lights 0..{len(scene.lights) - 1}")
-    tables = scene_to_dict(scene)
+    tables = scene_to_dict(scene, objects=False)
     tables["light"][k].update(_plain(changes))
-    loaded = parse_scene(tables, WHERE)
+    loaded = parse_scene(tables, WHERE, scene.objects)
     return dataclasses.replace(scene, lights=loaded.lights, warnings=loaded.warnings)
 
 
@@ -71,9 +74,9 @@ def with_material(scene: Scene, name: str, **changes) -> Scene:
     """Material keys: ``color`` (Od), ``ka kd ks``, ``shininess``, ``kr kt``, ``ior``..."""
     if name not in scene.materials:
         raise ValueError(f"no material '{name}'; the scene has {', '.join(sorted(scene.materials)) or 'none'}")
-    tables = scene_to_dict(scene)
+    tables = scene_to_dict(scene, objects=False)
     tables["material"][name].update(_plain(changes))
-    loaded = parse_scene(tables, WHERE)
+    loaded = parse_scene(tables, WHERE, scene.objects)
     materials = dict(scene.materials)
     materials[name] = loaded.materials[name]
     return dataclasses.replace(scene, materials=materials, warnings=loaded.warnings)
