@@ -5,6 +5,7 @@ per defect of issue 13, then a seeded random-input run."""
 import json
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -475,6 +476,9 @@ def test_a_seeded_random_input_run(small, tmp_path, monkeypatch, whitted):
     good.write_text(json.dumps({"raytree_session": 1, "scene": scene_to_dict(small), "pixel": [3, 4]}))
     tokens = TOKENS + [str(p) for p in (bare, far, good, tracer.DEFAULT_SCENE, tmp_path, tmp_path / "none.toml")]
     rng = np.random.default_rng(SEED)
+    # A run that opens a mesh file loads VTK once (about 100 MB of libraries): loaded first,
+    # so that what is measured is growth, not a library coming in.
+    tracer.load_scene(Path(tracer.DEFAULT_SCENE).parent / "ant.toml")
     with Driver.open(small, SIZE) as d:
         d.frame(5)
         rss0, warm, steps, refusals, actions = rss_mb(), None, 0, set(), {}
