@@ -8,13 +8,14 @@
   object space, each handed to ``mesh.hit`` / ``mesh.occludes`` in a compiled loop:
   ns per ray, and (from the plain-Python walk on a sample of the rays) the boxes and
   triangles each ray tests;
-* **whole kernel, all threads**: the knot scene at W×W, max_depth 0 (primary + shadow
+* **whole kernel, all threads** (wall clock, and the CPU time all threads took): the knot scene at W×W, max_depth 0 (primary + shadow
   rays, knot and floor) and the knot alone cast with primary rays only
   (:func:`benchmarks.peers.cast_scene`), in Mrays/s;
 * **Embree** (embreex, float32, 1 thread), in the same run: the knot's primary rays,
   and the same primary + shadow workload with the floor as two large triangles.
 
-Medians of ``--repeats`` runs; the load average is printed before and after, since a
+Medians of ``--repeats`` runs; the walk alone is timed in CPU time of its thread (what
+other processes take of the core is left out); the load average is printed before and after, since a
 shared machine's timings move with what else runs.
 """
 
@@ -106,13 +107,16 @@ def workload(scene, width: int):
     return packed, (o, d), (np.concatenate(so), np.concatenate(sd), np.concatenate(st))
 
 
-def median_time(fn, repeats: int) -> float:
+def median_time(fn, repeats: int, clock=time.perf_counter) -> float:
+    """Median seconds of ``repeats`` calls of ``fn`` after one warm-up. ``time.thread_time``
+    as the clock counts only this thread's CPU time: on a shared machine, the time other
+    processes hold the core is left out."""
     fn()
     runs = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = clock()
         fn()
-        runs.append(time.perf_counter() - start)
+        runs.append(clock() - start)
     return statistics.median(runs)
 
 
@@ -191,27 +195,32 @@ def main(argv=None) -> None:
     t, part = np.empty(n_p), np.empty(n_p, np.int64)
     inf = np.full(n_p, np.inf)
     blocked = np.empty(n_s, np.bool_)
-    hit_ns = median_time(lambda: _nearest_all(args, po, pd, inf, t, part), a.repeats) / n_p * 1e9
-    occ_ns = median_time(lambda: _occluded_all(args, so, sd, shadow[2], blocked), a.repeats) / n_s * 1e9
+    hit_ns = median_time(lambda: _nearest_all(args, po, pd, inf, t, part), a.repeats, time.thread_time) / n_p * 1e9
+    occ_ns = median_time(lambda: _occluded_all(args, so, sd, shadow[2], blocked), a.repeats,
+                         time.thread_time) / n_s * 1e9
     rng = np.random.default_rng(0)
     ps, ss = rng.choice(n_p, min(a.sample, n_p), replace=False), rng.choice(n_s, min(a.sample, n_s), replace=False)
     ch = counted_walk(mesh.hit, (po[ps], pd[ps]), inf[ps], args)
     co = counted_walk(mesh.occludes, (so[ss], sd[ss]), shadow[2][ss], args)
-    print(f"walk alone, 1 thread: primary {n_p} rays, {hit_ns:.0f} ns/ray "
+    print(f"walk alone, 1 thread (CPU time): primary {n_p} rays, {hit_ns:.0f} ns/ray "
           f"({ch['boxes']:.1f} boxes, {ch['triangles']:.1f} triangles per ray; {np.isfinite(t).mean():.1%} hit the knot)")
-    print(f"                      shadow {n_s} rays, {occ_ns:.0f} ns/ray "
+    print(f"                                 shadow {n_s} rays, {occ_ns:.0f} ns/ray "
           f"({co['boxes']:.1f} boxes, {co['triangles']:.1f} triangles per ray; {blocked.mean():.1%} blocked by the knot)")
     if not a.no_kernel:
         import numba  # noqa: PLC0415
         whole = SceneTracer(scene, a.size, a.size)
         runs, rays = [], 0
+        cpu = []
         for _ in range(a.repeats + 1):
+            start = time.process_time()
             _, rays, seconds = whole.render(Setting(max_depth=0))
             runs.append(seconds)
+            cpu.append(time.process_time() - start)
         cast = SceneTracer(peers.cast_scene(scene, [0], a.size, a.size), a.size, a.size)
         cast_runs = [cast.render(Setting(max_depth=0))[2] for _ in range(a.repeats + 1)]
         print(f"whole kernel, {numba.get_num_threads()} threads: knot scene {a.size}x{a.size} depth 0, {rays} rays "
-              f"(primary + shadow): {rays / statistics.median(runs[1:]) / 1e6:.2f} Mrays/s; "
+              f"(primary + shadow): {rays / statistics.median(runs[1:]) / 1e6:.2f} Mrays/s "
+              f"({statistics.median(cpu[1:]) / rays * 1e9:.0f} ns of CPU per ray); "
               f"knot alone, primary only: {a.size ** 2 / statistics.median(cast_runs[1:]) / 1e6:.2f} Mrays/s")
     embree = embree_times(scene, primary, shadow, a.repeats)
     if embree:
