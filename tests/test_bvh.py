@@ -74,6 +74,32 @@ def test_the_walks_give_what_testing_every_triangle_gives(seed):
     assert sorted(faces) == list(range(400))
 
 
+def test_a_tie_goes_to_the_smallest_index_whatever_order_the_walk_meets_them():
+    """Rays through a closed ball's shared vertices and edges meet several triangles at the
+    very same t: the walk returns the first of them in the table, as testing every
+    triangle in order does, so a change of walk order cannot change the hit."""
+    vertices, faces = coarse_ball()
+    row, tables = mesh.pack(mesh.Mesh(vertices, faces))
+    tris, (nodes_f, nodes_i) = tables["triangles"], tables["bvh"]
+    f, flat = np.array(row, float), np.zeros((0, 3, 3))
+    rng = np.random.default_rng(5)
+    ties = 0
+    for _ in range(400):
+        k, corner = rng.integers(len(tris)), rng.integers(3)
+        target = tris[k, corner] if rng.random() < 0.5 else (tris[k, corner] + tris[k, (corner + 1) % 3]) / 2
+        o = tuple(rng.uniform(-3.0, 3.0, 3) + [0.0, 0.0, 3.0])
+        d = tuple(np.subtract(target, o))
+        ts, ahead = brute_force(tris, o, d, math.inf)
+        t, part = mesh.hit(f, tris, nodes_f, nodes_i, flat, o, d, math.inf)
+        if not ahead.any():                 # grazing the silhouette: nothing to break
+            assert part == -1
+            continue
+        nearest = np.flatnonzero(ahead & (ts == ts[ahead].min()))
+        assert part == nearest[0]
+        ties += len(nearest) > 1
+    assert ties > 50, "too few exact ties to test the rule"
+
+
 def test_a_mesh_renders_as_its_triangles_one_by_one():
     """The same 60 triangles as one mesh (walked through its hierarchy) and as 60 triangle
     objects: the same picture, lit and shadowed."""

@@ -186,6 +186,14 @@ def box_entry(nodes_f, node, o, inv, near, far, t_max):
     return t0 if t0 <= t1 else INF
 
 
+@inline
+def nearer(ti, index, t, part):
+    """Does triangle ``index``, met at ti, beat the best so far (t, part)? The smaller t
+    wins, and at a tie (two triangles met at the very same t, as at a shared edge) the
+    smaller index: so the hit does not depend on the order the walk meets them."""
+    return 0.0 < ti and (ti < t or (ti == t and index < part))
+
+
 @jit
 def hit(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
     """The nearest triangle with 0 < t < t_max, as (t, its index); (inf, −1) if none.
@@ -206,7 +214,7 @@ def hit(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
             first = nodes_i[node, bvh.N_FIRST]
             for index in range(first, first + count):
                 ti = sheared(tris, index, ok, kx, ky, kz, sx, sy, sz)
-                if 0.0 < ti < t:
+                if nearer(ti, index, t, part):
                     t, part = ti, index
             node = -1
         else:                                           # children: node + 1 and its skip
