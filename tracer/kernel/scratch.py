@@ -1,24 +1,26 @@
 """Room in the compiled function's own stack frame, for a kernel that allocates nothing
 (see vec.OPTIONS): a bounding volume hierarchy walk keeps the nodes still to visit in it.
 
-``stack = stack_slots(STACK)`` reserves STACK int64 slots with LLVM's ``alloca`` in the
-entry block of the function being compiled (once per call, not once per loop turn);
-``put(stack, k, value)`` and ``get(stack, k)`` write and read slot k. The memory lives
-until that function returns, starts undefined, and is not bounds-checked: callers keep
-k below STACK.
+``stack = stack_slots(STACK)`` reserves STACK int64 slots (``float_slots``: float64 ones)
+with LLVM's ``alloca`` in the entry block of the function being compiled (once per call,
+not once per loop turn); ``put(stack, k, value)`` and ``get(stack, k)`` write and read
+slot k. The memory lives until that function returns, starts undefined, and is not
+bounds-checked: callers keep k below the count they asked for.
 """
 
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
-#: Slots in a hierarchy walk's stack: more than any tree the builder makes is deep.
-STACK = 64
-
 
 def stack_slots(count):
-    """``count`` slots (plain Python, as the readable tracer runs this code: a list)."""
+    """``count`` int64 slots (plain Python, as the readable tracer runs this code: a list)."""
     return [0] * count
+
+
+def float_slots(count):
+    """``count`` float64 slots (plain Python: a list)."""
+    return [0.0] * count
 
 
 def put(slots, k, value):
@@ -31,22 +33,27 @@ def get(slots, k):
     return slots[k]
 
 
-@intrinsic
-def _alloca(typingctx, count):
-    """A pointer to ``count`` (a compile-time constant) int64 slots in the function's frame."""
-    if not isinstance(count, types.IntegerLiteral):
-        return None
+def _alloca_of(dtype):
+    @intrinsic
+    def alloca(typingctx, count):
+        """A pointer to ``count`` (a compile-time constant) slots of ``dtype`` in the function's frame."""
+        if not isinstance(count, types.IntegerLiteral):
+            return None
 
-    def codegen(context, builder, signature, args):
-        return cgutils.alloca_once(builder, context.get_value_type(types.int64), size=count.literal_value)
-    return types.CPointer(types.int64)(count), codegen
+        def codegen(context, builder, signature, args):
+            return cgutils.alloca_once(builder, context.get_value_type(dtype), size=count.literal_value)
+        return types.CPointer(dtype)(count), codegen
+    return alloca
+
+
+_alloca_int, _alloca_float = _alloca_of(types.int64), _alloca_of(types.float64)
 
 
 @intrinsic
 def _store(typingctx, slots, k, value):
     def codegen(context, builder, signature, args):
         ptr, index, x = args
-        x = context.cast(builder, x, signature.args[2], types.int64)
+        x = context.cast(builder, x, signature.args[2], signature.args[0].dtype)
         builder.store(x, builder.gep(ptr, [index]))
         return context.get_dummy_value()
     return types.void(slots, k, value), codegen
@@ -57,13 +64,18 @@ def _load(typingctx, slots, k):
     def codegen(context, builder, signature, args):
         ptr, index = args
         return builder.load(builder.gep(ptr, [index]))
-    return types.int64(slots, k), codegen
+    return slots.dtype(slots, k), codegen
 
 
-# Compiled, the three are the frame's slots (the overloads run at typing time).
+# Compiled, these are the frame's slots (the overloads run at typing time).
 @overload(stack_slots)
 def _stack_slots(count):
-    return lambda count: _alloca(count)
+    return lambda count: _alloca_int(count)
+
+
+@overload(float_slots)
+def _float_slots(count):
+    return lambda count: _alloca_float(count)
 
 
 @overload(put)
