@@ -120,26 +120,25 @@ def median_time(fn, repeats: int, clock=time.perf_counter) -> float:
     return statistics.median(runs)
 
 
-def counted_walk(function, sample, t_max, args):
-    """Boxes and triangles tested per ray by the plain-Python ``function`` (its module's
-    box and triangle helpers swapped for counting ones) over the rays ``sample``."""
-    counts = {"boxes": 0, "triangles": 0}
-    namespace = dict(vars(mesh))
-    for name, what in (("box_entry", "boxes"), ("boxes_entry", "boxes"), ("sheared", "triangles"),
-                       ("leaf_hits", None)):
-        if name not in namespace:
-            continue
-        inner = getattr(namespace[name], "py_func", namespace[name])
+#: The walk's helpers counted by :func:`counted_walk`: a node opened (its WIDTH boxes
+#: tested at once), a triangle tested.
+COUNTED = {"open_node": "nodes", "sheared": "triangles"}
 
-        def counting(*a, _inner=inner, _what=what):
-            if _what:
-                counts[_what] += 1
+
+def counted_walk(function, sample, t_max, args):
+    """Nodes opened and triangles tested per ray by the plain-Python ``function`` (the
+    helpers COUNTED names swapped for counting ones) over the rays ``sample``."""
+    counts = dict.fromkeys(COUNTED.values(), 0)
+    namespace = {name: getattr(value, "py_func", value) for name, value in vars(mesh).items()}
+    for name, what in COUNTED.items():
+        def counting(*a, _inner=namespace[name], _what=what):
+            counts[_what] += 1
             return _inner(*a)
         namespace[name] = counting
-    for name, value in list(namespace.items()):       # helpers that call the counted ones
-        if hasattr(value, "py_func") and name not in ("box_entry", "sheared"):
-            namespace[name] = types.FunctionType(value.py_func.__code__, namespace, name)
-    plain = types.FunctionType(function.py_func.__code__, namespace)
+    for name, value in list(namespace.items()):        # the module's functions, calling the counters
+        if isinstance(value, types.FunctionType) and value.__module__ == mesh.__name__ and name not in COUNTED:
+            namespace[name] = types.FunctionType(value.__code__, namespace, name)
+    plain = namespace[function.__name__]
     o, d = sample
     for k in range(len(o)):
         plain(*args, tuple(o[k]), tuple(d[k]), t_max[k])
@@ -203,9 +202,9 @@ def main(argv=None) -> None:
     ch = counted_walk(mesh.hit, (po[ps], pd[ps]), inf[ps], args)
     co = counted_walk(mesh.occludes, (so[ss], sd[ss]), shadow[2][ss], args)
     print(f"walk alone, 1 thread (CPU time): primary {n_p} rays, {hit_ns:.0f} ns/ray "
-          f"({ch['boxes']:.1f} boxes, {ch['triangles']:.1f} triangles per ray; {np.isfinite(t).mean():.1%} hit the knot)")
+          f"({ch['nodes']:.1f} nodes, {ch['triangles']:.1f} triangles per ray; {np.isfinite(t).mean():.1%} hit the knot)")
     print(f"                                 shadow {n_s} rays, {occ_ns:.0f} ns/ray "
-          f"({co['boxes']:.1f} boxes, {co['triangles']:.1f} triangles per ray; {blocked.mean():.1%} blocked by the knot)")
+          f"({co['nodes']:.1f} nodes, {co['triangles']:.1f} triangles per ray; {blocked.mean():.1%} blocked by the knot)")
     if not a.no_kernel:
         import numba  # noqa: PLC0415
         whole = SceneTracer(scene, a.size, a.size)

@@ -19,28 +19,50 @@ def random_mesh(n, seed, size=0.08):
     return np.ascontiguousarray(centres + rng.normal(scale=size, size=(n, 3, 3)))
 
 
-def subtree(ints, node):
-    return range(node, ints[node, bvh.N_SKIP])
+def children(boxes, items, node):
+    """(lo (3,), hi (3,), ref, count) of each non-empty child of ``node``."""
+    planes = boxes[node].reshape(6, bvh.WIDTH).astype(np.float64)
+    for k in range(bvh.WIDTH):
+        if planes[0, k] <= planes[3, k]:
+            yield planes[:3, k], planes[3:, k], int(items[node, k]) >> 32, int(items[node, k]) & bvh.COUNT_BITS
+
+
+def spans(boxes, items):
+    """(first, end) of the triangles below each node: children come after their parent,
+    so the nodes are summed up last to first. A subtree's triangles are contiguous."""
+    span = {}
+    for node in range(len(items) - 1, -1, -1):
+        parts = [(ref, ref + count) if count else span[ref] for _, _, ref, count in children(boxes, items, node)]
+        span[node] = (min(a for a, _ in parts), max(b for _, b in parts))
+        assert sum(b - a for a, b in parts) == span[node][1] - span[node][0]
+    return span
 
 
 @pytest.mark.parametrize("n", [1, 5, 300, 5000])
 def test_the_hierarchy_is_well_formed(n):
     triangles = random_mesh(n, n)
-    bounds, ints, order = bvh.build(triangles)
+    boxes, items, order = bvh.build(triangles)
+    assert boxes.dtype == np.float32 and boxes.shape == (len(items), 6 * bvh.WIDTH)
     assert sorted(order) == list(range(n))                    # every face once
-    leaves = ints[:, bvh.N_COUNT] > 0
-    assert ints[leaves, bvh.N_COUNT].sum() == n and ints[0, bvh.N_SKIP] == len(bounds)
-    spans = sorted((ints[k, bvh.N_FIRST], ints[k, bvh.N_COUNT]) for k in np.flatnonzero(leaves))
-    assert [a for a, _ in spans] == list(np.cumsum([0] + [c for _, c in spans])[:-1])   # leaves tile the table
+    leaves = sorted((ref, count) for node in range(len(items))
+                    for _, _, ref, count in children(boxes, items, node) if count)
+    assert [a for a, _ in leaves] == list(np.cumsum([0] + [c for _, c in leaves])[:-1])   # leaves tile the table
+    assert sum(c for _, c in leaves) == n
     tris = triangles[order]
-    for node in range(len(bounds)):
-        inside = [k for m in subtree(ints, node) if ints[m, bvh.N_COUNT]
-                  for k in range(ints[m, bvh.N_FIRST], ints[m, bvh.N_FIRST] + ints[m, bvh.N_COUNT])]
-        corners = tris[inside].reshape(-1, 3)
-        assert (corners >= bounds[node, :3]).all() and (corners <= bounds[node, 3:]).all()
-        if not ints[node, bvh.N_COUNT]:     # inner: its children, the next node and that one's skip,
-            right = ints[node + 1, bvh.N_SKIP]   # tile its subtree: the right one ends where it ends
-            assert node + 1 < right < ints[node, bvh.N_SKIP] and ints[right, bvh.N_SKIP] == ints[node, bvh.N_SKIP]
+    inner = [ref for node in range(len(items)) for _, _, ref, count in children(boxes, items, node) if not count]
+    assert sorted(inner) == list(range(1, len(items)))         # each node but the root is one node's child
+    assert all(node < ref for node in range(len(items))       # numbered depth first: a child after its parent
+               for _, _, ref, count in children(boxes, items, node) if not count)
+    span = spans(boxes, items)
+    assert span[0] == (0, n)
+    for node in range(len(items)):
+        for lo, hi, ref, count in children(boxes, items, node):
+            first, end = (ref, ref + count) if count else span[ref]
+            corners = tris[first:end].reshape(-1, 3)
+            # float32 planes rounded outward: never inside the float64 box of the triangles
+            assert (lo <= corners.min(0)).all() and (hi >= corners.max(0)).all()
+            assert (corners.min(0) - lo <= 1e-6 * (1 + np.abs(lo))).all()       # but only just outside
+            assert (hi - corners.max(0) <= 1e-6 * (1 + np.abs(hi))).all()
 
 
 def brute_force(triangles, o, d, t_max):

@@ -28,8 +28,8 @@ class Packed(NamedTuple):
     tris: np.ndarray     # (triangles, 3, 3) object-space vertices
     tri_face: np.ndarray # (triangles,) which face of its object each triangle is
     tri_normals: np.ndarray  # (triangles, 3, 3) vertex normals of smooth meshes (zeros elsewhere), or (0, 3, 3)
-    bvh_f: np.ndarray    # (nodes, 6) node bounds of the meshes' hierarchies (tracer.shapes.bvh)
-    bvh_i: np.ndarray    # (nodes, 3) skip, first triangle, triangle count
+    bvh_f: np.ndarray    # (nodes, 6·WIDTH) float32 children's boxes of the meshes' hierarchies (tracer.shapes.bvh)
+    bvh_i: np.ndarray    # (nodes, WIDTH) int64 children: ref << 32 | triangle count
     mat: np.ndarray      # (objects, MAT_FIELDS): each object's material, checker included
     lights: np.ndarray   # (lights, LIGHT_FIELDS)
     fp: np.ndarray       # (FLOAT_FIELDS,)
@@ -70,14 +70,16 @@ def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
             tables["bvh_f"].append(bounds)
             tables["bvh_i"].append(ints)
             node_count += len(bounds)
+    from tracer.shapes import bvh  # noqa: PLC0415 -- numba comes with the shapes' kernel code, not with import tracer
+
     lights = np.array([[*l.position, *l.intensity] for l in scene.lights], dtype=np.float64).reshape(-1, L.LIGHT_FIELDS)
     return Packed(
         obj_i=obj_i, obj_f=obj_f, obj_inv=obj_inv, obj_fwd=obj_fwd, obj_nrm=obj_nrm,
         tris=_joined(tables["triangles"], (0, 3, 3), np.float64),
         tri_face=_joined(tables["faces"], (0,), np.int64),
         tri_normals=_normals(tables["triangles"], tables["normals"]),
-        bvh_f=_joined(tables["bvh_f"], (0, 6), np.float64),
-        bvh_i=_joined(tables["bvh_i"], (0, 3), np.int64),
+        bvh_f=_joined(tables["bvh_f"], (0, 6 * bvh.WIDTH), np.float32),
+        bvh_i=_joined(tables["bvh_i"], (0, bvh.WIDTH), np.int64),
         mat=mat, lights=lights,
         fp=_float_settings(scene, offset_scale), ip=_int_settings(scene),
     )

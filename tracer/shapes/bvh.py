@@ -7,12 +7,20 @@ triangles left) + (area of the right box × triangles right) is least, among BIN
 planes on each axis; at most LEAF triangles, or no split cheaper than testing them
 all, make a leaf.
 
-Nodes are stored in depth-first order with a *skip* index each: the node after its
-whole subtree. So an inner node's children are the next node and that one's skip.
-The nearest hit walks near child first, with the far one on a small stack in its own
-frame (:mod:`tracer.kernel.scratch`), so a hit found early cuts off the boxes behind
-it; counting and any-hit walks need no stack at all: a box the ray meets, go to the
-next node, a box it misses, jump to its skip.
+The binary tree is then collapsed into a 4-wide one (:func:`_collapse`): a ray opens a
+node and tests its WIDTH children's boxes at once, about a third as many steps down
+as in the binary tree. A node is one row of the box table, the children's boxes plane
+by plane, lo x of each child, lo y, lo z, hi x, hi y, hi z (column plane·WIDTH + child),
+so a ray reads the near planes of all four children side by side; and one row of the
+item table, an int64 per child: ``ref << 32 | count``. ``count`` > 0 is a leaf, its
+triangles ``ref .. ref + count − 1``; ``count`` = 0 is the inner node ``ref``; an empty
+slot has an empty box (lo = +inf, hi = −inf), which no ray meets.
+
+The boxes are float32, rounded outward (lo down, hi up): each holds the float64 box of
+its triangles, so the slab test, done in float64 on them, enters every box the exact
+boxes would have let it enter; they cost a quarter of float64 ones in memory (16 bytes
+a triangle with the items, for the knot's 96k).
+
 Triangles are reordered so that each leaf's are contiguous; ``order`` maps them back
 to the mesh's faces.
 """
@@ -26,11 +34,15 @@ from numba import njit
 BINS, LEAF = 12, 4
 #: Cost of a box test against one triangle test (the heuristic's C_trav / C_isect).
 TRAVERSAL = 1.0
-#: Deepest level split further: a walk's stack (tracer.kernel.scratch.STACK slots) holds
-#: at most one node per level.
+#: Deepest level split further.
 MAX_DEPTH = 48
-#: Node columns: bounds (float rows) and skip / first triangle / triangle count (int rows).
-N_SKIP, N_FIRST, N_COUNT = 0, 1, 2
+#: Children per node of the walked tree.
+WIDTH = 4
+#: A walk's stack: opening a node puts at most WIDTH children on it and took one off,
+#: at most one node per level of the tree: (WIDTH − 1)·MAX_DEPTH + 1 slots are enough.
+STACK = (WIDTH - 1) * MAX_DEPTH + WIDTH
+#: Low bits of an item: the triangle count (0: an inner node).
+COUNT_BITS = 0xFFFFFFFF
 
 
 @njit(cache=True)
@@ -135,41 +147,67 @@ def _build(lo, hi, centroid):
 
 
 @njit(cache=True)
-def _depth_first(child):
-    """Node indices in depth-first order, and each one's skip (the next node after its subtree)."""
-    n = child.shape[0]
-    preorder = np.empty(n, np.int64)
-    position = np.empty(n, np.int64)
-    stack = np.empty(n, np.int64)
-    stack[0], top, k = 0, 1, 0
+def _collapse(child, box_lo, box_hi, span):
+    """The binary tree's nodes gathered WIDTH at a time (Dammertz et al. 2008, "Shallow
+    bounding volume hierarchies"): a wide node starts from one binary node and opens the
+    inner member with the largest surface area, replacing it by its two children, while
+    it has room. Wide nodes are numbered depth first, so a subtree lies together.
+
+    Returns each wide node's binary members (−1 for an empty slot); a member that is a
+    leaf holds triangles, one that is inner is the next wide node down.
+    """
+    cap = max(child.shape[0] // 2, 1)            # at most one wide node per binary inner node
+    members = -np.ones((cap, WIDTH), np.int64)
+    below = -np.ones((cap, WIDTH), np.int64)     # the wide node an inner member became
+    todo = np.empty((cap, 3), np.int64)          # binary node, parent wide node, its slot
+    todo[0] = (0, -1, 0)
+    top, wide = 1, 0
     while top > 0:
         top -= 1
-        node = stack[top]
-        preorder[k], position[node] = node, k
-        k += 1
-        if child[node, 0] >= 0:
-            stack[top], stack[top + 1] = child[node, 1], child[node, 0]   # left first
-            top += 2
-    skip = np.empty(n, np.int64)
-    size = np.ones(n, np.int64)
-    for k in range(n - 1, -1, -1):             # subtree sizes, children first
-        node = preorder[k]
-        if child[node, 0] >= 0:
-            size[node] = 1 + size[child[node, 0]] + size[child[node, 1]]
-    for node in range(n):
-        skip[position[node]] = position[node] + size[node]
-    return preorder, skip
+        start, parent, slot = todo[top]
+        if parent >= 0:
+            below[parent, slot] = wide
+        node, wide = wide, wide + 1
+        members[node, 0], size = start, 1
+        while size < WIDTH:
+            widest, area = -1, -1.0
+            for k in range(size):
+                m = members[node, k]
+                if child[m, 0] >= 0 and _area(box_lo[m], box_hi[m]) > area:
+                    widest, area = k, _area(box_lo[m], box_hi[m])
+            if widest < 0:
+                break
+            m = members[node, widest]
+            members[node, widest], members[node, size] = child[m, 0], child[m, 1]
+            size += 1
+        for k in range(size - 1, -1, -1):        # pushed last to first: slot 0 numbered next
+            m = members[node, k]
+            if child[m, 0] >= 0:
+                todo[top] = (m, node, k)
+                top += 1
+    return members[:wide], below[:wide]
+
+
+def _outward32(x: np.ndarray, down: bool) -> np.ndarray:
+    """float32 of x rounded away from the box: never above x (``down``) or never below."""
+    x32 = x.astype(np.float32)
+    if down:
+        return np.where(x32 > x, np.nextafter(x32, np.float32(-np.inf)), x32)
+    return np.where(x32 < x, np.nextafter(x32, np.float32(np.inf)), x32)
 
 
 def build(triangles: np.ndarray):
-    """The hierarchy over ``triangles`` (n, 3, 3): (node bounds (m, 6) float, node ints
-    (m, 3): skip, first, count; ``order``, the faces in leaf order)."""
+    """The hierarchy over ``triangles`` (n, 3, 3): (node boxes (m, 6·WIDTH) float32, node
+    items (m, WIDTH) int64, ``order``, the faces in leaf order). See the module docstring."""
     triangles = np.ascontiguousarray(triangles, dtype=np.float64)
     lo, hi = triangles.min(axis=1), triangles.max(axis=1)
     box_lo, box_hi, child, span, order = _build(lo, hi, triangles.mean(axis=1))
-    preorder, skip = _depth_first(child)
-    bounds = np.hstack([box_lo[preorder], box_hi[preorder]])
-    ints = np.empty((len(preorder), 3), np.int64)
-    ints[:, N_SKIP] = skip
-    ints[:, N_FIRST], ints[:, N_COUNT] = span[preorder, 0], np.where(child[preorder, 0] >= 0, 0, span[preorder, 1])
-    return bounds, ints, order
+    members, below = _collapse(child, box_lo, box_hi, span)
+    empty = members < 0
+    m = np.where(empty, 0, members)
+    boxes = np.empty((len(members), 6, WIDTH), np.float32)
+    boxes[:, :3] = np.where(empty[:, None], np.inf, _outward32(box_lo[m], down=True).transpose(0, 2, 1))
+    boxes[:, 3:] = np.where(empty[:, None], -np.inf, _outward32(box_hi[m], down=False).transpose(0, 2, 1))
+    leaf = (child[m, 0] < 0) & ~empty
+    items = np.where(leaf, (span[m, 0] << 32) | span[m, 1], np.where(empty, 0, below << 32))
+    return boxes.reshape(len(members), 6 * WIDTH), items, order

@@ -14,7 +14,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from tracer.kernel.scratch import STACK, get, put, stack_slots
+from tracer.kernel.scratch import float_slots, get, put, stack_slots
 from tracer.kernel.vec import INF, inline, jit, madd, mul
 from tracer.limits import DOCS, MAX_MAGNITUDE, MAX_MESH_BYTES, e, file_problem
 from tracer.shapes import bvh
@@ -152,6 +152,8 @@ def to_table(shape: Mesh) -> dict:
     return {**table, "smooth": True} if shape.smooth else table
 
 
+#: Slots of a walk's stack (a compile-time constant, as the frame's room must be).
+STACK = bvh.STACK
 #: Slack on a box's far side: the slab test's rounding must never cut off a triangle
 #: the ray meets at its edge (pbrt-v4 §6.8: 1 + 2γ₃).
 BOX_SLACK = 1.0 + 6.7e-16
@@ -164,26 +166,58 @@ HUGE = 1e300
 
 @inline
 def ray_boxes(d):
-    """A ray's constants for the box test: 1/d per axis (±HUGE where d is 0), and the
-    columns of a box's near and far planes on each axis (min near where d ≥ 0)."""
+    """A ray's constants for the box test, computed once per ray: 1/d per axis (±HUGE
+    where d is 0), and on each axis the first column of the children's near planes
+    and of their far planes in a node's row (lo near where d ≥ 0, see tracer.shapes.bvh)."""
     inv = (1.0 / d[0] if d[0] != 0.0 else math.copysign(HUGE, d[0]),
            1.0 / d[1] if d[1] != 0.0 else math.copysign(HUGE, d[1]),
            1.0 / d[2] if d[2] != 0.0 else math.copysign(HUGE, d[2]))
-    near = (0 if inv[0] >= 0.0 else 3, 1 if inv[1] >= 0.0 else 4, 2 if inv[2] >= 0.0 else 5)
-    far = (3 - near[0] if near[0] == 0 else 0, 5 - near[1] if near[1] == 1 else 1, 7 - near[2] if near[2] == 2 else 2)
+    lo, hi = (0, bvh.WIDTH, 2 * bvh.WIDTH), (3 * bvh.WIDTH, 4 * bvh.WIDTH, 5 * bvh.WIDTH)
+    near = (lo[0] if inv[0] >= 0.0 else hi[0], lo[1] if inv[1] >= 0.0 else hi[1], lo[2] if inv[2] >= 0.0 else hi[2])
+    far = (hi[0] if inv[0] >= 0.0 else lo[0], hi[1] if inv[1] >= 0.0 else lo[1], hi[2] if inv[2] >= 0.0 else lo[2])
     return inv, near, far
 
 
 @inline
-def box_entry(nodes_f, node, o, inv, near, far, t_max):
-    """Where the segment 0 ≤ t ≤ t_max enters the box of ``node`` (min 0..2, max 3..5),
-    or inf if it misses it: the slab test without branches, the far side widened by
-    BOX_SLACK so that rounding never loses a triangle on the box's edge."""
-    t0 = max(max((nodes_f[node, near[0]] - o[0]) * inv[0], (nodes_f[node, near[1]] - o[1]) * inv[1]),
-             max((nodes_f[node, near[2]] - o[2]) * inv[2], 0.0))
-    t1 = min(min((nodes_f[node, far[0]] - o[0]) * inv[0], (nodes_f[node, far[1]] - o[1]) * inv[1]),
-             min((nodes_f[node, far[2]] - o[2]) * inv[2], t_max)) * BOX_SLACK
+def box_entry(box, k, o, inv, near, far, t_max):
+    """Where the segment 0 ≤ t ≤ t_max enters the box of child k of the node whose row
+    is ``box``, or inf if it misses it: the slab test without branches, in float64 on
+    the float32 planes, the far side widened by BOX_SLACK so that rounding never loses
+    a triangle on the box's edge."""
+    t0 = max(max((box[near[0] + k] - o[0]) * inv[0], (box[near[1] + k] - o[1]) * inv[1]),
+             max((box[near[2] + k] - o[2]) * inv[2], 0.0))
+    t1 = min(min((box[far[0] + k] - o[0]) * inv[0], (box[far[1] + k] - o[1]) * inv[1]),
+             min((box[far[2] + k] - o[2]) * inv[2], t_max)) * BOX_SLACK
     return t0 if t0 <= t1 else INF
+
+
+@inline
+def open_node(nodes_f, nodes_i, node, o, inv, near, far, t_max, items, entries, top):
+    """Put the children of ``node`` that the segment 0 ≤ t ≤ t_max enters on the stack
+    (``items``, and ``entries``: where the ray enters each); returns the new top."""
+    box = nodes_f[node]
+    for k in range(bvh.WIDTH):
+        entry = box_entry(box, k, o, inv, near, far, t_max)
+        if entry < INF:
+            put(items, top, nodes_i[node, k])
+            put(entries, top, entry)
+            top += 1
+    return top
+
+
+@inline
+def nearest_on_top(items, entries, bottom, top):
+    """Sort the stack's slots bottom..top − 1 by entry, the nearest on top (insertion
+    sort: they are at most WIDTH, most often one or two)."""
+    for i in range(bottom + 1, top):
+        item, entry = get(items, i), get(entries, i)
+        j = i
+        while j > bottom and get(entries, j - 1) < entry:
+            put(items, j, get(items, j - 1))
+            put(entries, j, get(entries, j - 1))
+            j -= 1
+        put(items, j, item)
+        put(entries, j, entry)
 
 
 @inline
@@ -198,41 +232,33 @@ def nearer(ti, index, t, part):
 def hit(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
     """The nearest triangle with 0 < t < t_max, as (t, its index); (inf, −1) if none.
 
-    Near child first, the far one kept on a stack: once a hit is found, every box
-    that begins beyond it is left out.
+    Nearest child first, the others kept on a stack with where the ray enters them:
+    once a hit is found, every box that begins beyond it is left out (a box entered at
+    e, tested against t_max, is still entered against t < t_max exactly when
+    e ≤ t·BOX_SLACK).
     """
     inv, near, far = ray_boxes(d)
     kx, ky, kz, sx, sy, sz = shear(d)
     ok = (o[kx], o[ky], o[kz])
     t, part = t_max, -1
-    stack = stack_slots(STACK)
-    top = 0
-    node = 0 if box_entry(nodes_f, 0, o, inv, near, far, t) < INF else -1
-    while node >= 0:
-        count = nodes_i[node, bvh.N_COUNT]
-        if count > 0:                                   # a leaf: its triangles
-            first = nodes_i[node, bvh.N_FIRST]
-            for index in range(first, first + count):
-                ti = sheared(tris, index, ok, kx, ky, kz, sx, sy, sz)
-                if nearer(ti, index, t, part):
-                    t, part = ti, index
-            node = -1
-        else:                                           # children: node + 1 and its skip
-            left = node + 1
-            right = nodes_i[left, bvh.N_SKIP]
-            t_left = box_entry(nodes_f, left, o, inv, near, far, t)
-            t_right = box_entry(nodes_f, right, o, inv, near, far, t)
-            if t_right < t_left:
-                left, right, t_left, t_right = right, left, t_right, t_left
-            node = left if t_left < INF else -1
-            if t_right < INF:
-                put(stack, top, right)
-                top += 1
-        while node < 0 and top > 0:                     # the next far child still ahead
-            top -= 1
-            candidate = get(stack, top)
-            if box_entry(nodes_f, candidate, o, inv, near, far, t) < INF:
-                node = candidate
+    items, entries = stack_slots(STACK), float_slots(STACK)
+    top = open_node(nodes_f, nodes_i, 0, o, inv, near, far, t, items, entries, 0)
+    nearest_on_top(items, entries, 0, top)
+    while top > 0:
+        top -= 1
+        if get(entries, top) > t * BOX_SLACK:           # begins beyond the nearest hit so far
+            continue
+        item = get(items, top)
+        ref, count = item >> 32, item & bvh.COUNT_BITS
+        if count == 0:
+            bottom = top
+            top = open_node(nodes_f, nodes_i, ref, o, inv, near, far, t, items, entries, top)
+            nearest_on_top(items, entries, bottom, top)
+            continue
+        for index in range(ref, ref + count):           # a leaf: its triangles
+            ti = sheared(tris, index, ok, kx, ky, kz, sx, sy, sz)
+            if nearer(ti, index, t, part):
+                t, part = ti, index
     if part < 0:
         return INF, -1
     return t, part
@@ -240,23 +266,26 @@ def hit(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
 
 @jit
 def crossings(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
-    """How many triangles the segment 0 < t < t_max crosses, and the first t."""
+    """How many triangles the segment 0 < t < t_max crosses, and the first t. Every box
+    the segment enters is opened, in any order."""
     inv, near, far = ray_boxes(d)
     kx, ky, kz, sx, sy, sz = shear(d)
     ok = (o[kx], o[ky], o[kz])
     count, first_t = 0, INF
-    node = 0
-    while node < nodes_i.shape[0]:
-        if box_entry(nodes_f, node, o, inv, near, far, t_max) == INF:
-            node = nodes_i[node, bvh.N_SKIP]
+    items, entries = stack_slots(STACK), float_slots(STACK)
+    top = open_node(nodes_f, nodes_i, 0, o, inv, near, far, t_max, items, entries, 0)
+    while top > 0:
+        top -= 1
+        item = get(items, top)
+        ref, n = item >> 32, item & bvh.COUNT_BITS
+        if n == 0:
+            top = open_node(nodes_f, nodes_i, ref, o, inv, near, far, t_max, items, entries, top)
             continue
-        first = nodes_i[node, bvh.N_FIRST]
-        for index in range(first, first + nodes_i[node, bvh.N_COUNT]):
+        for index in range(ref, ref + n):
             ti = sheared(tris, index, ok, kx, ky, kz, sx, sy, sz)
             if 0.0 < ti < t_max:
                 count += 1
                 first_t = min(first_t, ti)
-        node += 1
     return count, first_t
 
 
@@ -267,16 +296,18 @@ def occludes(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
     inv, near, far = ray_boxes(d)
     kx, ky, kz, sx, sy, sz = shear(d)
     ok = (o[kx], o[ky], o[kz])
-    node = 0
-    while node < nodes_i.shape[0]:
-        if box_entry(nodes_f, node, o, inv, near, far, t_max) == INF:
-            node = nodes_i[node, bvh.N_SKIP]
+    items, entries = stack_slots(STACK), float_slots(STACK)
+    top = open_node(nodes_f, nodes_i, 0, o, inv, near, far, t_max, items, entries, 0)
+    while top > 0:
+        top -= 1
+        item = get(items, top)
+        ref, count = item >> 32, item & bvh.COUNT_BITS
+        if count == 0:
+            top = open_node(nodes_f, nodes_i, ref, o, inv, near, far, t_max, items, entries, top)
             continue
-        first = nodes_i[node, bvh.N_FIRST]
-        for index in range(first, first + nodes_i[node, bvh.N_COUNT]):
+        for index in range(ref, ref + count):
             if 0.0 < sheared(tris, index, ok, kx, ky, kz, sx, sy, sz) < t_max:
                 return True
-        node += 1
     return False
 
 
