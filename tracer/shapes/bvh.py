@@ -37,7 +37,7 @@ TRAVERSAL = 1.0
 #: Deepest level split further.
 MAX_DEPTH = 48
 #: Children per node of the walked tree.
-WIDTH = 4
+WIDTH = 4           # tracer.kernel.slab4 tests four boxes at once
 #: A walk's stack: opening a node puts at most WIDTH children on it and took one off,
 #: at most one node per level of the tree: (WIDTH − 1)·MAX_DEPTH + 1 slots are enough.
 STACK = (WIDTH - 1) * MAX_DEPTH + WIDTH

@@ -14,7 +14,9 @@ from typing import ClassVar
 
 import numpy as np
 
+from tracer.kernel import slab4
 from tracer.kernel.scratch import float_slots, get, put, stack_slots
+from tracer.kernel.slab4 import BOX_SLACK
 from tracer.kernel.vec import INF, inline, jit, madd, mul
 from tracer.limits import DOCS, MAX_MAGNITUDE, MAX_MESH_BYTES, e, file_problem
 from tracer.shapes import bvh
@@ -154,11 +156,6 @@ def to_table(shape: Mesh) -> dict:
 
 #: Slots of a walk's stack (a compile-time constant, as the frame's room must be).
 STACK = bvh.STACK
-#: Slack on a box's far side: the slab test's rounding must never cut off a triangle
-#: the ray meets at its edge (pbrt-v4 §6.8: 1 + 2γ₃).
-BOX_SLACK = 1.0 + 6.7e-16
-
-
 #: Stands in for 1/0 on an axis the ray does not move along: 0·(1/0) would be NaN, while
 #: 0·HUGE is 0 and anything else ·HUGE is beyond any box, so the slab test needs no branch.
 HUGE = 1e300
@@ -179,28 +176,14 @@ def ray_boxes(d):
 
 
 @inline
-def box_entry(box, k, o, inv, near, far, t_max):
-    """Where the segment 0 ≤ t ≤ t_max enters the box of child k of the node whose row
-    is ``box``, or inf if it misses it: the slab test without branches, in float64 on
-    the float32 planes, the far side widened by BOX_SLACK so that rounding never loses
-    a triangle on the box's edge."""
-    t0 = max(max((box[near[0] + k] - o[0]) * inv[0], (box[near[1] + k] - o[1]) * inv[1]),
-             max((box[near[2] + k] - o[2]) * inv[2], 0.0))
-    t1 = min(min((box[far[0] + k] - o[0]) * inv[0], (box[far[1] + k] - o[1]) * inv[1]),
-             min((box[far[2] + k] - o[2]) * inv[2], t_max)) * BOX_SLACK
-    return t0 if t0 <= t1 else INF
-
-
-@inline
 def open_node(nodes_f, nodes_i, node, o, inv, near, far, t_max, items, entries, top):
     """Put the children of ``node`` that the segment 0 ≤ t ≤ t_max enters on the stack
     (``items``, and ``entries``: where the ray enters each); returns the new top."""
-    box = nodes_f[node]
+    entry = slab4.entries(nodes_f[node], o, inv, near, far, t_max)
     for k in range(bvh.WIDTH):
-        entry = box_entry(box, k, o, inv, near, far, t_max)
-        if entry < INF:
+        if entry[k] < INF:
             put(items, top, nodes_i[node, k])
-            put(entries, top, entry)
+            put(entries, top, entry[k])
             top += 1
     return top
 
