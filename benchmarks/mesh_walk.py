@@ -53,14 +53,14 @@ def mesh_tables(packed, obj: int) -> tuple:
 @njit(cache=False, nogil=True)
 def _nearest_all(args, o, d, t_max, t_out, part_out):
     for k in range(o.shape[0]):
-        t, part = mesh.hit(*args, (o[k, 0], o[k, 1], o[k, 2]), (d[k, 0], d[k, 1], d[k, 2]), t_max[k])
+        t, part = mesh.hit(args[0], args[1], args[2], args[3], args[4], (o[k, 0], o[k, 1], o[k, 2]), (d[k, 0], d[k, 1], d[k, 2]), t_max[k])
         t_out[k], part_out[k] = t, part
 
 
 @njit(cache=False, nogil=True)
 def _occluded_all(args, o, d, t_max, out):
     for k in range(o.shape[0]):
-        out[k] = mesh.occludes(*args, (o[k, 0], o[k, 1], o[k, 2]), (d[k, 0], d[k, 1], d[k, 2]), t_max[k])
+        out[k] = mesh.occludes(args[0], args[1], args[2], args[3], args[4], (o[k, 0], o[k, 1], o[k, 2]), (d[k, 0], d[k, 1], d[k, 2]), t_max[k])
 
 
 def to_object(packed, obj, o, d):

@@ -211,8 +211,30 @@ def nearer(ti, index, t, part):
     return 0.0 < ti and (ti < t or (ti == t and index < part))
 
 
-@jit
+@inline
 def hit(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
+    """The nearest triangle with 0 < t < t_max, as (t, its index); (inf, −1) if none."""
+    return nearest(tris, nodes_f, nodes_i, o, d, t_max)
+
+
+@inline
+def crossings(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
+    """How many triangles the segment 0 < t < t_max crosses, and the first t."""
+    return crossed(tris, nodes_f, nodes_i, o, d, t_max)
+
+
+@inline
+def occludes(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
+    """Does any triangle lie on the segment 0 < t < t_max?"""
+    return occluded(tris, nodes_f, nodes_i, o, d, t_max)
+
+
+# The walks take only the tables they read: a compiled call passes each array as its
+# 7–11 fields, and the mesh's row and normal table made a third of a walk's arguments
+# (~8 ns a call of the ~23 it costs; walking inline instead doubles the compile time).
+
+@jit
+def nearest(tris, nodes_f, nodes_i, o, d, t_max):
     """The nearest triangle with 0 < t < t_max, as (t, its index); (inf, −1) if none.
 
     Nearest child first, the others kept on a stack with where the ray enters them:
@@ -248,7 +270,7 @@ def hit(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
 
 
 @jit
-def crossings(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
+def crossed(tris, nodes_f, nodes_i, o, d, t_max):
     """How many triangles the segment 0 < t < t_max crosses, and the first t. Every box
     the segment enters is opened, in any order."""
     inv, near, far = ray_boxes(d)
@@ -273,7 +295,7 @@ def crossings(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
 
 
 @jit
-def occludes(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
+def occluded(tris, nodes_f, nodes_i, o, d, t_max):
     """Does any triangle lie on the segment 0 < t < t_max? Stops at the first one found
     (a shadow ray past an opaque mesh needs no more)."""
     inv, near, far = ray_boxes(d)
