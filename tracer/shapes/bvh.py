@@ -7,19 +7,22 @@ triangles left) + (area of the right box × triangles right) is least, among BIN
 planes on each axis; at most LEAF triangles, or no split cheaper than testing them
 all, make a leaf.
 
-The binary tree is then collapsed into a 4-wide one (:func:`_collapse`): a ray opens a
-node and tests its WIDTH children's boxes at once, about a third as many steps down
-as in the binary tree. A node is one row of the box table, the children's boxes plane
-by plane, lo x of each child, lo y, lo z, hi x, hi y, hi z (column plane·WIDTH + child),
-so a ray reads the near planes of all four children side by side; and one row of the
-item table, an int64 per child: ``ref << 32 | count``. ``count`` > 0 is a leaf, its
+The binary tree is then collapsed into an 8-wide one (:func:`_collapse`): a ray opens a
+node and tests its WIDTH children's boxes at once (:mod:`tracer.kernel.slabs`, two AVX2
+instructions per step for the eight), about a third as many steps down as in the
+binary tree. A node is one row of the box table, the children's boxes plane by plane,
+lo x of each child, lo y, lo z, hi x, hi y, hi z (column plane·WIDTH + child), so a
+ray reads the near planes of all the children side by side; and one row of the item
+table, an int64 per child: ``ref << 32 | count``. ``count`` > 0 is a leaf, its
 triangles ``ref .. ref + count − 1``; ``count`` = 0 is the inner node ``ref``; an empty
 slot has an empty box (lo = +inf, hi = −inf), which no ray meets.
 
 The boxes are float32, rounded outward (lo down, hi up): each holds the float64 box of
 its triangles, so the slab test, done in float64 on them, enters every box the exact
-boxes would have let it enter; they cost a quarter of float64 ones in memory (16 bytes
-a triangle with the items, for the knot's 96k).
+boxes would have let it enter (each plane's t is the float64 one of a plane at or
+beyond the exact one, and rounding is monotone). They halve the table; they do not
+change the speed measurably (docs/speed.md). With the items, 23 bytes a triangle for
+the knot's 96k.
 
 Triangles are reordered so that each leaf's are contiguous; ``order`` maps them back
 to the mesh's faces.
@@ -37,7 +40,7 @@ TRAVERSAL = 1.0
 #: Deepest level split further.
 MAX_DEPTH = 48
 #: Children per node of the walked tree.
-WIDTH = 4           # tracer.kernel.slab4 tests four boxes at once
+WIDTH = 8           # tracer.kernel.slabs tests them all at once
 #: A walk's stack: opening a node puts at most WIDTH children on it and took one off,
 #: at most one node per level of the tree: (WIDTH − 1)·MAX_DEPTH + 1 slots are enough.
 STACK = (WIDTH - 1) * MAX_DEPTH + WIDTH

@@ -14,9 +14,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from tracer.kernel import slab4
+from tracer.kernel import slabs
 from tracer.kernel.scratch import float_slots, get, put, stack_slots
-from tracer.kernel.slab4 import BOX_SLACK
+from tracer.kernel.slabs import BOX_SLACK
 from tracer.kernel.vec import INF, inline, jit, madd, mul
 from tracer.limits import DOCS, MAX_MAGNITUDE, MAX_MESH_BYTES, e, file_problem
 from tracer.shapes import bvh
@@ -179,7 +179,7 @@ def ray_boxes(d):
 def open_node(nodes_f, nodes_i, node, o, inv, near, far, t_max, items, entries, top):
     """Put the children of ``node`` that the segment 0 ≤ t ≤ t_max enters on the stack
     (``items``, and ``entries``: where the ray enters each); returns the new top."""
-    entry = slab4.entries(nodes_f[node], o, inv, near, far, t_max)
+    entry = slabs.entries(nodes_f[node], o, inv, near, far, t_max)
     for k in range(bvh.WIDTH):
         if entry[k] < INF:
             put(items, top, nodes_i[node, k])
@@ -191,7 +191,7 @@ def open_node(nodes_f, nodes_i, node, o, inv, near, far, t_max, items, entries, 
 @inline
 def nearest_on_top(items, entries, bottom, top):
     """Sort the stack's slots bottom..top − 1 by entry, the nearest on top (insertion
-    sort: they are at most WIDTH, most often one or two)."""
+    sort: they are at most WIDTH, most often one to three)."""
     for i in range(bottom + 1, top):
         item, entry = get(items, i), get(entries, i)
         j = i
