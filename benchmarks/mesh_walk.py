@@ -120,23 +120,24 @@ def median_time(fn, repeats: int, clock=time.perf_counter) -> float:
     return statistics.median(runs)
 
 
-#: The walk's helpers counted by :func:`counted_walk`: a node opened (its WIDTH boxes
-#: tested at once), a triangle tested.
-COUNTED = {"open_node": "nodes", "sheared": "triangles"}
+#: The walk's helpers counted by :func:`counted_walk`, where the walk has them: a node
+#: opened (its WIDTH boxes tested at once), a box tested alone, a triangle tested.
+COUNTED = {"open_node": "nodes", "box_entry": "boxes", "sheared": "triangles"}
 
 
 def counted_walk(function, sample, t_max, args):
     """Nodes opened and triangles tested per ray by the plain-Python ``function`` (the
     helpers COUNTED names swapped for counting ones) over the rays ``sample``."""
-    counts = dict.fromkeys(COUNTED.values(), 0)
     namespace = {name: getattr(value, "py_func", value) for name, value in vars(mesh).items()}
-    for name, what in COUNTED.items():
+    counted = {name: what for name, what in COUNTED.items() if name in namespace}
+    counts = dict.fromkeys(counted.values(), 0)
+    for name, what in counted.items():
         def counting(*a, _inner=namespace[name], _what=what):
             counts[_what] += 1
             return _inner(*a)
         namespace[name] = counting
     for name, value in list(namespace.items()):        # the module's functions, calling the counters
-        if isinstance(value, types.FunctionType) and value.__module__ == mesh.__name__ and name not in COUNTED:
+        if isinstance(value, types.FunctionType) and value.__module__ == mesh.__name__ and name not in counted:
             namespace[name] = types.FunctionType(value.__code__, namespace, name)
     plain = namespace[function.__name__]
     o, d = sample
@@ -201,10 +202,11 @@ def main(argv=None) -> None:
     ps, ss = rng.choice(n_p, min(a.sample, n_p), replace=False), rng.choice(n_s, min(a.sample, n_s), replace=False)
     ch = counted_walk(mesh.hit, (po[ps], pd[ps]), inf[ps], args)
     co = counted_walk(mesh.occludes, (so[ss], sd[ss]), shadow[2][ss], args)
+    tested = lambda c: ", ".join(f"{v:.1f} {k}" for k, v in c.items())  # noqa: E731
     print(f"walk alone, 1 thread (CPU time): primary {n_p} rays, {hit_ns:.0f} ns/ray "
-          f"({ch['nodes']:.1f} nodes, {ch['triangles']:.1f} triangles per ray; {np.isfinite(t).mean():.1%} hit the knot)")
+          f"({tested(ch)} per ray; {np.isfinite(t).mean():.1%} hit the knot)")
     print(f"                                 shadow {n_s} rays, {occ_ns:.0f} ns/ray "
-          f"({co['nodes']:.1f} nodes, {co['triangles']:.1f} triangles per ray; {blocked.mean():.1%} blocked by the knot)")
+          f"({tested(co)} per ray; {blocked.mean():.1%} blocked by the knot)")
     if not a.no_kernel:
         import numba  # noqa: PLC0415
         whole = SceneTracer(scene, a.size, a.size)
