@@ -65,6 +65,35 @@ def test_the_hierarchy_is_well_formed(n):
             assert (hi - corners.max(0) <= 1e-6 * (1 + np.abs(hi))).all()
 
 
+def test_the_compiled_slab_test_gives_the_plain_function_s_numbers():
+    """tracer.kernel.slabs tests a node's boxes at once with LLVM vectors; the readable
+    tracer runs the plain formula. Random boxes, empty slots, rays along an axis, from
+    inside and outside: the same entries to the bit."""
+    from numba import njit
+
+    from tracer.kernel import slabs
+    from tracer.kernel.vec import OPTIONS
+    rng = np.random.default_rng(11)
+
+    @njit(**{**OPTIONS, "cache": False})
+    def compiled(box, o, inv, near, far, t_max):
+        return slabs.entries(box, o, inv, near, far, t_max)
+
+    for _ in range(2000):
+        lo = rng.uniform(-2, 1, (3, bvh.WIDTH))
+        planes = np.concatenate([lo, lo + rng.uniform(0, 2, (3, bvh.WIDTH))]).astype(np.float32)
+        planes[:3, 0], planes[3:, 0] = np.inf, -np.inf                     # an empty slot
+        box = np.ascontiguousarray(planes.reshape(-1))
+        o = tuple(rng.uniform(-3, 3, 3))
+        d = tuple(rng.normal(size=3) if rng.random() < 0.8 else np.eye(3)[rng.integers(3)] * rng.choice([-1, 1]))
+        if rng.random() < 0.4:                          # through a corner: enters where it leaves
+            k = rng.integers(1, bvh.WIDTH)
+            d = tuple(np.where(rng.random(3) < 0.5, planes[:3, k], planes[3:, k]).astype(np.float64) - o)
+        inv, near, far = mesh.ray_boxes.py_func(d)
+        t_max = math.inf if rng.random() < 0.5 else float(rng.uniform(0, 5))
+        assert compiled(box, o, inv, near, far, t_max) == slabs.entries(box, o, inv, near, far, t_max)
+
+
 def brute_force(triangles, o, d, t_max):
     ts = np.array([watertight.py_func(*map(tuple, t), o, d)[0] for t in triangles])
     ahead = (ts > 0) & (ts < t_max)
