@@ -19,28 +19,79 @@ def random_mesh(n, seed, size=0.08):
     return np.ascontiguousarray(centres + rng.normal(scale=size, size=(n, 3, 3)))
 
 
-def subtree(ints, node):
-    return range(node, ints[node, bvh.N_SKIP])
+def children(boxes, items, node):
+    """(lo (3,), hi (3,), ref, count) of each non-empty child of ``node``."""
+    planes = boxes[node].reshape(6, bvh.WIDTH).astype(np.float64)
+    for k in range(bvh.WIDTH):
+        if planes[0, k] <= planes[3, k]:
+            yield planes[:3, k], planes[3:, k], int(items[node, k]) >> 32, int(items[node, k]) & bvh.COUNT_BITS
+
+
+def spans(boxes, items):
+    """(first, end) of the triangles below each node: children come after their parent,
+    so the nodes are summed up last to first. A subtree's triangles are contiguous."""
+    span = {}
+    for node in range(len(items) - 1, -1, -1):
+        parts = [(ref, ref + count) if count else span[ref] for _, _, ref, count in children(boxes, items, node)]
+        span[node] = (min(a for a, _ in parts), max(b for _, b in parts))
+        assert sum(b - a for a, b in parts) == span[node][1] - span[node][0]
+    return span
 
 
 @pytest.mark.parametrize("n", [1, 5, 300, 5000])
 def test_the_hierarchy_is_well_formed(n):
     triangles = random_mesh(n, n)
-    bounds, ints, order = bvh.build(triangles)
+    boxes, items, order = bvh.build(triangles)
+    assert boxes.dtype == np.float32 and boxes.shape == (len(items), 6 * bvh.WIDTH)
     assert sorted(order) == list(range(n))                    # every face once
-    leaves = ints[:, bvh.N_COUNT] > 0
-    assert ints[leaves, bvh.N_COUNT].sum() == n and ints[0, bvh.N_SKIP] == len(bounds)
-    spans = sorted((ints[k, bvh.N_FIRST], ints[k, bvh.N_COUNT]) for k in np.flatnonzero(leaves))
-    assert [a for a, _ in spans] == list(np.cumsum([0] + [c for _, c in spans])[:-1])   # leaves tile the table
+    leaves = sorted((ref, count) for node in range(len(items))
+                    for _, _, ref, count in children(boxes, items, node) if count)
+    assert [a for a, _ in leaves] == list(np.cumsum([0] + [c for _, c in leaves])[:-1])   # leaves tile the table
+    assert sum(c for _, c in leaves) == n
     tris = triangles[order]
-    for node in range(len(bounds)):
-        inside = [k for m in subtree(ints, node) if ints[m, bvh.N_COUNT]
-                  for k in range(ints[m, bvh.N_FIRST], ints[m, bvh.N_FIRST] + ints[m, bvh.N_COUNT])]
-        corners = tris[inside].reshape(-1, 3)
-        assert (corners >= bounds[node, :3]).all() and (corners <= bounds[node, 3:]).all()
-        if not ints[node, bvh.N_COUNT]:     # inner: its children, the next node and that one's skip,
-            right = ints[node + 1, bvh.N_SKIP]   # tile its subtree: the right one ends where it ends
-            assert node + 1 < right < ints[node, bvh.N_SKIP] and ints[right, bvh.N_SKIP] == ints[node, bvh.N_SKIP]
+    inner = [ref for node in range(len(items)) for _, _, ref, count in children(boxes, items, node) if not count]
+    assert sorted(inner) == list(range(1, len(items)))         # each node but the root is one node's child
+    assert all(node < ref for node in range(len(items))       # numbered depth first: a child after its parent
+               for _, _, ref, count in children(boxes, items, node) if not count)
+    span = spans(boxes, items)
+    assert span[0] == (0, n)
+    for node in range(len(items)):
+        for lo, hi, ref, count in children(boxes, items, node):
+            first, end = (ref, ref + count) if count else span[ref]
+            corners = tris[first:end].reshape(-1, 3)
+            # float32 planes rounded outward: never inside the float64 box of the triangles
+            assert (lo <= corners.min(0)).all() and (hi >= corners.max(0)).all()
+            assert (corners.min(0) - lo <= 1e-6 * (1 + np.abs(lo))).all()       # but only just outside
+            assert (hi - corners.max(0) <= 1e-6 * (1 + np.abs(hi))).all()
+
+
+def test_the_compiled_slab_test_gives_the_plain_function_s_numbers():
+    """tracer.kernel.slabs tests a node's boxes at once with LLVM vectors; the readable
+    tracer runs the plain formula. Random boxes, empty slots, rays along an axis, from
+    inside and outside: the same entries to the bit."""
+    from numba import njit
+
+    from tracer.kernel import slabs
+    from tracer.kernel.vec import OPTIONS
+    rng = np.random.default_rng(11)
+
+    @njit(**{**OPTIONS, "cache": False})
+    def compiled(box, o, inv, near, far, t_max):
+        return slabs.entries(box, o, inv, near, far, t_max)
+
+    for _ in range(2000):
+        lo = rng.uniform(-2, 1, (3, bvh.WIDTH))
+        planes = np.concatenate([lo, lo + rng.uniform(0, 2, (3, bvh.WIDTH))]).astype(np.float32)
+        planes[:3, 0], planes[3:, 0] = np.inf, -np.inf                     # an empty slot
+        box = np.ascontiguousarray(planes.reshape(-1))
+        o = tuple(rng.uniform(-3, 3, 3))
+        d = tuple(rng.normal(size=3) if rng.random() < 0.8 else np.eye(3)[rng.integers(3)] * rng.choice([-1, 1]))
+        if rng.random() < 0.4:                          # through a corner: enters where it leaves
+            k = rng.integers(1, bvh.WIDTH)
+            d = tuple(np.where(rng.random(3) < 0.5, planes[:3, k], planes[3:, k]).astype(np.float64) - o)
+        inv, near, far = mesh.ray_boxes.py_func(d)
+        t_max = math.inf if rng.random() < 0.5 else float(rng.uniform(0, 5))
+        assert compiled(box, o, inv, near, far, t_max) == slabs.entries(box, o, inv, near, far, t_max)
 
 
 def brute_force(triangles, o, d, t_max):
@@ -72,6 +123,32 @@ def test_the_walks_give_what_testing_every_triangle_gives(seed):
         assert count == ahead.sum() and first == (ts[ahead].min() if ahead.any() else math.inf)
         assert mesh.occludes(f, tris, nodes_f, nodes_i, flat, o, d, t_max) == bool(ahead.any())
     assert sorted(faces) == list(range(400))
+
+
+def test_a_tie_goes_to_the_smallest_index_whatever_order_the_walk_meets_them():
+    """Rays through a closed ball's shared vertices and edges meet several triangles at the
+    very same t: the walk returns the first of them in the table, as testing every
+    triangle in order does, so a change of walk order cannot change the hit."""
+    vertices, faces = coarse_ball()
+    row, tables = mesh.pack(mesh.Mesh(vertices, faces))
+    tris, (nodes_f, nodes_i) = tables["triangles"], tables["bvh"]
+    f, flat = np.array(row, float), np.zeros((0, 3, 3))
+    rng = np.random.default_rng(5)
+    ties = 0
+    for _ in range(400):
+        k, corner = rng.integers(len(tris)), rng.integers(3)
+        target = tris[k, corner] if rng.random() < 0.5 else (tris[k, corner] + tris[k, (corner + 1) % 3]) / 2
+        o = tuple(rng.uniform(-3.0, 3.0, 3) + [0.0, 0.0, 3.0])
+        d = tuple(np.subtract(target, o))
+        ts, ahead = brute_force(tris, o, d, math.inf)
+        t, part = mesh.hit(f, tris, nodes_f, nodes_i, flat, o, d, math.inf)
+        if not ahead.any():                 # grazing the silhouette: nothing to break
+            assert part == -1
+            continue
+        nearest = np.flatnonzero(ahead & (ts == ts[ahead].min()))
+        assert part == nearest[0]
+        ties += len(nearest) > 1
+    assert ties > 50, "too few exact ties to test the rule"
 
 
 def test_a_mesh_renders_as_its_triangles_one_by_one():
