@@ -110,15 +110,18 @@ class Viewer:
         self.shot_due = False                    # this frame is the one "Save frame as PNG" asked for
 
     def frame_interval(self) -> float:
-        """Seconds until the next frame is worth drawing unprompted: 20 frames/s while the
-        image fills in or a tree is being traced, 4 frames/s when nothing moves; input wakes
-        the loop at once. On a CPU-rendered display the frames share the cores with the
-        tracer, so drawing more would only slow it."""
+        """Seconds until the next frame is worth drawing unprompted: 30 frames/s while a
+        pixel's tree is being traced, 10 while the image fills in, 4 when nothing moves; input wakes the loop
+        at once. On a CPU-rendered display the frames share the cores with the tracer:
+        drawing more only slows it (at 20 frames/s the full 640x480 pass took twice as long
+        here, and the first coarse image came no sooner; at 30 until the coarse image, later)."""
         job = self.state.progressive
-        busy = not job.progress.done or job.version != self._drawn.get("image") or self.state.busy
         if self.lesson is not None and self.lesson.animating:       # lessons: animate at frame rate
             return 1 / 30
-        return 1 / 20 if busy else 0.25
+        if self.state.busy:                  # a clicked pixel's tree is on its way (tens of ms)
+            return 1 / 30
+        busy = not job.progress.done or job.version != self._drawn.get("image")
+        return 1 / 10 if busy else 0.25
 
     def close(self) -> None:
         """Release the GL objects (the state is its owner's to close)."""
