@@ -80,7 +80,7 @@ def test_a_frame_never_waits_for_a_tree_and_shows_it_once_traced(monkeypatch, wh
             held.wait_entered((30, 20))
             for _ in range(3):
                 target.draw_frame(viewer.frame)        # returns while the tree is held
-            assert state.tracing and state.tree is None and viewer.frame_interval() == 1 / 20
+            assert state.tracing and state.tree is None and viewer.frame_interval() == 1 / 30   # soon, to show it
             held.release((30, 20))
             deadline = time.monotonic() + 30
             while state.tree is None:                  # the frame itself polls the worker
