@@ -14,7 +14,8 @@ import time
 from dataclasses import dataclass, field
 
 #: A run is flagged as disturbed when other processes took more than this share of the
-#: CPUs, or the 1-minute load average was above this many runnable tasks per usable core.
+#: CPUs, or, where that cannot be measured, the 1-minute load average was above this many
+#: runnable tasks per usable core.
 BUSY_SHARE = 0.10
 BUSY_LOAD_PER_CORE = 0.25
 
@@ -73,9 +74,12 @@ class Load:
 
     @property
     def busy(self) -> bool:
-        cores = usable_cores()
-        others = self.others_share if self.others_share is not None else 0.0
-        return others + (self.steal_share or 0.0) > BUSY_SHARE or self.load_before[0] > BUSY_LOAD_PER_CORE * cores
+        """Whether other work took a share of the CPUs worth a warning: measured (Linux's
+        /proc/stat, less this process), else guessed from the load average, which counts
+        this benchmark's own work of the last minute too (so it is the fallback only)."""
+        if self.others_share is not None:
+            return self.others_share + (self.steal_share or 0.0) > BUSY_SHARE
+        return self.load_before[0] > BUSY_LOAD_PER_CORE * usable_cores()
 
     def summary(self) -> str:
         parts = [f"load average {self.load_before[0]:.2f} before, {self.load_after[0]:.2f} after"]

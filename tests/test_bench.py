@@ -209,3 +209,15 @@ def test_the_bench_loads_no_gl_and_the_tracer_no_bench():
     assert loaded("import benchmarks.run, benchmarks.report", ("moderngl", "glfw", "imgui_bundle", "OpenGL")) == []
     assert loaded("import tracer; tracer.render(tracer.load_scene().with_settings(width=4, height=3))",
                   ("matplotlib", "benchmarks", "embreex", "mitsuba")) == []
+
+
+def test_a_run_is_flagged_busy_by_what_others_took_not_by_its_own_load_average():
+    """The load average counts this benchmark's own last minute: where the other
+    processes' share is measured, that decides; without it, the load average does."""
+    from benchmarks.machine import BUSY_SHARE, Load
+
+    own_minute = Load(load_before=(1.9, 1.5, 1.0), others_share=0.0, steal_share=0.0)
+    assert not own_minute.busy
+    assert Load(load_before=(0.0, 0.0, 0.0), others_share=BUSY_SHARE + 0.05).busy
+    assert Load(load_before=(0.0, 0.0, 0.0), others_share=0.02, steal_share=BUSY_SHARE).busy
+    assert Load(load_before=(8.0, 8.0, 8.0)).busy and not Load(load_before=(0.0, 0.0, 0.0)).busy
