@@ -11,7 +11,7 @@ import pytest
 
 import tracer
 from tracer.table import SceneError
-from viewer.arrangement import Arrangement, Split, Tabs, completed, default, from_data, leaves, same
+from viewer.arrangement import Arrangement, Split, Tabs, completed, default, from_data, leaves, same, tab_leaves
 from viewer.docking import SPLITTER, rects
 
 FULL = ("scene", "image", "controls", "inspector", "tree")
@@ -187,17 +187,9 @@ def test_a_tab_dragged_out_floats_and_dropped_on_another_pane_joins_its_tabs():
         io.add_mouse_button_event(0, False)
         frames(target, viewer, 6)
         arrangement = viewer.state.panes.arrangement
-        tabs = [leaf for leaf in _tab_leaves(arrangement.root) if "tree" in leaf.panes]
+        tabs = [leaf for leaf in tab_leaves(arrangement.root) if "tree" in leaf.panes]
         assert arrangement.floating == () and tabs and tabs[0].panes == ("inspector", "tree")
         assert window_rect("tree") == window_rect("inspector")   # one place, two tabs
-
-
-def _tab_leaves(node):
-    if isinstance(node, Tabs):
-        yield node
-    else:
-        yield from _tab_leaves(node.first)
-        yield from _tab_leaves(node.second)
 
 
 def test_a_hidden_pane_leaves_its_room_and_comes_back_where_it_was():

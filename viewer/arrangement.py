@@ -109,6 +109,15 @@ def leaves(node: Node):
         yield from leaves(node.second)
 
 
+def tab_leaves(node: Node):
+    """The :class:`Tabs` places of ``node``, left to right and top to bottom."""
+    if isinstance(node, Tabs):
+        yield node
+    else:
+        yield from tab_leaves(node.first)
+        yield from tab_leaves(node.second)
+
+
 def default(width: float, height: float, text_scale: float = 1.0, lesson: bool = False) -> Arrangement:
     """The viewer's arrangement until the teacher changes it: the 3D pane and the image side
     by side on top, the inspector and the tree diagram under them, the controls (under the

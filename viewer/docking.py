@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from viewer.arrangement import PANES, TITLES, Arrangement, Split, Tabs, leaves, same
+from viewer.arrangement import PANES, TITLES, Arrangement, Split, Tabs, leaves, same, tab_leaves
 
 D = imgui.internal
 HOST = "###raytree dock host"
@@ -151,7 +151,7 @@ class Docking:
         """The frame after a build, when the windows are in their nodes: each leaf's front tab."""
         if self.frames != 1 or self.arrangement is None or self.arrangement.root is None:
             return
-        for node in _tab_leaves(self.arrangement.root):
+        for node in tab_leaves(self.arrangement.root):
             if node.front is not None and node.front != node.panes[0]:
                 window = D.find_window_by_name(f"###{node.front}")
                 if window is not None and window.dock_node is not None:
@@ -170,14 +170,6 @@ class Docking:
             return None
         self.baseline = now
         return now
-
-
-def _tab_leaves(node):
-    if isinstance(node, Tabs):
-        yield node
-    else:
-        yield from _tab_leaves(node.first)
-        yield from _tab_leaves(node.second)
 
 
 def read_arrangement(panes, dock_id: int) -> Arrangement:
