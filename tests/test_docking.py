@@ -48,7 +48,15 @@ def test_a_hidden_pane_gives_its_room_to_the_other_part_of_its_split():
 def test_a_pane_the_arrangement_leaves_out_goes_back_beside_its_default_neighbour():
     only_two = Arrangement(Split("x", 0.7, Tabs(("scene", "image")), Tabs(("controls",))))
     full = completed(only_two, FULL, (), 1600, 900)
-    assert sorted(leaves(full.root)) == sorted(FULL)
+    # the inspector and the tree side by side under the 3D pane and the image, as by default
+    assert full.root == Split("x", 0.7, Split("y", default(1600, 900).root.first.at, Tabs(("scene", "image")),
+                                              Split("x", 0.5, Tabs(("inspector",)), Tabs(("tree",)))),
+                              Tabs(("controls",)))
+    mine = Arrangement(Split("x", 0.6, Tabs(("scene", "tree", "image")), Tabs(("controls", "inspector"))))
+    lesson = completed(mine, FULL + ("lesson",), (), 1600, 900).root.second      # a lesson starts
+    assert lesson.axis == "y" and lesson.first == Tabs(("lesson",)) and lesson.second == Tabs(("controls", "inspector"))
+    for pane in FULL:                       # from any one pane, the rest come back to the default
+        assert same(completed(Arrangement(Tabs((pane,))), FULL, (), 1600, 900), default(1600, 900))
     lesson_gone = completed(default(1600, 900, lesson=True), FULL, (), 1600, 900)
     assert "lesson" not in set(leaves(lesson_gone.root))
     assert same(lesson_gone, default(1600, 900))

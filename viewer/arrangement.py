@@ -161,7 +161,8 @@ def completed(arrangement: Arrangement, panes: tuple[str, ...], hidden, width: f
               text_scale: float = 1.0) -> Arrangement:
     """``arrangement`` with only ``panes`` (those this viewer shows), and every one of
     them that it leaves out (and does not hide) put back where :func:`default` has it:
-    as a tab beside its default neighbour, or beside the first pane."""
+    beside its default neighbour, cut as the default cuts them (the lesson above the
+    controls), or as a tab of the first place when its neighbours are gone too."""
     root = _only(arrangement.root, panes)
     floating = tuple((p, r) for p, r in arrangement.floating if p in panes)
     placed = set(leaves(root) if root is not None else ()) | {p for p, _ in floating} | set(hidden)
@@ -172,7 +173,7 @@ def completed(arrangement: Arrangement, panes: tuple[str, ...], hidden, width: f
             root = Tabs((pane,))
         else:
             home = default(width, height, text_scale, "lesson" in panes)
-            root = _add_tab(root, pane, _neighbour(home.root, pane, set(leaves(root))))
+            root = _put_back(root, pane, home.root)
         placed.add(pane)
     return Arrangement(root, floating)
 
@@ -189,15 +190,37 @@ def _only(node: Node | None, panes) -> Node | None:
     return dataclasses.replace(node, first=first, second=second)
 
 
-def _neighbour(home: Node, pane: str, present: set) -> str | None:
-    """The pane nearest ``pane`` in the default tree that the arrangement has."""
-    order = list(leaves(home))
-    k = order.index(pane)
-    for distance in range(1, len(order)):
-        for j in (k - distance, k + distance):
-            if 0 <= j < len(order) and order[j] in present:
-                return order[j]
-    return None
+def _put_back(root: Node, pane: str, home: Node) -> Node:
+    """``pane`` into ``root`` where the default tree ``home`` has it: going up from its
+    default place, the first split whose other part has a pane ``root`` holds cuts that
+    pane's place the same way, ``pane`` on its default side."""
+    present = set(leaves(root))
+    for split in reversed(_ancestors(home, pane)):
+        first_side = pane in set(leaves(split.first))
+        beside = {p for p in leaves(split.second if first_side else split.first) if p in present}
+        if beside:
+            alone = Tabs((pane,))
+            return _wrap(root, beside, lambda place: dataclasses.replace(
+                split, first=alone if first_side else place, second=place if first_side else alone))
+    return _add_tab(root, pane, None)
+
+
+def _ancestors(node: Node, pane: str) -> list[Split]:
+    """The splits from the root of ``node`` down to ``pane``'s place."""
+    if isinstance(node, Tabs):
+        return []
+    part = node.first if pane in set(leaves(node.first)) else node.second
+    return [node] + _ancestors(part, pane)
+
+
+def _wrap(node: Node, panes: set, around) -> Node:
+    """``node`` with its smallest part that holds all of ``panes`` replaced by ``around(part)``."""
+    if isinstance(node, Split):
+        for side in ("first", "second"):
+            part = getattr(node, side)
+            if panes <= set(leaves(part)):
+                return dataclasses.replace(node, **{side: _wrap(part, panes, around)})
+    return around(node)
 
 
 def _add_tab(node: Node, pane: str, beside: str | None) -> Node:
