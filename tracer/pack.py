@@ -76,7 +76,7 @@ def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
     return Packed(
         obj_i=obj_i, obj_f=obj_f, obj_inv=obj_inv, obj_fwd=obj_fwd, obj_nrm=obj_nrm,
         tris=_joined(tables["triangles"], (0, 3, 3), np.float64),
-        tri_face=_joined(tables["faces"], (0,), np.int64),
+        tri_face=_joined(tables["faces"], (0,), np.int32),      # Python reads it (face_of), not the kernel
         tri_normals=_normals(tables["triangles"], tables["normals"]),
         bvh_f=_joined(tables["bvh_f"], (0, 6 * bvh.WIDTH), np.float32),
         bvh_i=_joined(tables["bvh_i"], (0, bvh.WIDTH), np.int64),
