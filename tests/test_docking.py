@@ -281,3 +281,16 @@ def test_a_floating_3d_pane_sits_where_the_arrangement_says_and_shows_the_scene_
         rgb = target.read_rgb()
         red = (abs(rgb[int(y):int(y + h), int(x):int(x + w)].astype(int) - (230, 26, 26)).max(axis=2) < 60).sum()
         assert red > 2000, "the floor's red squares are not in the floating 3D pane"
+
+
+@pytest.mark.parametrize("size", [(64, 16), (200, 130)])
+def test_a_minimised_or_tiny_window_draws_what_fits_and_keeps_the_arrangement(size):
+    """A minimised window has no room: ImGui's docking asserts on a dock space of size 0,
+    so no pane is drawn then; a small one gets every pane of a deep arrangement."""
+    deep = Arrangement(Split("x", 0.2, Tabs(("scene",)), Split("x", 0.25, Tabs(("image",)), Split(
+        "x", 0.3, Tabs(("controls",)), Split("x", 0.5, Tabs(("inspector",)), Tabs(("tree",)))))))
+    with docked_viewer(size) as (target, viewer):
+        viewer.state.panes.load(deep)
+        viewer.state.font_scale = 2.0
+        frames(target, viewer)
+        assert same(viewer.state.panes.arrangement, deep)

@@ -35,6 +35,7 @@ ANY_POPUP = imgui.PopupFlags_.any_popup_id | imgui.PopupFlags_.any_popup_level
 PANES = ("scene", "image", "tree", "inspector", "lesson")
 SCENE_FLAGS = (imgui.WindowFlags_.no_scrollbar | imgui.WindowFlags_.no_scroll_with_mouse
                | imgui.WindowFlags_.no_background)       # the 3D view covers it: no fill under it
+MIN_AREA = (160.0, 100.0)  # points under the menu bar below which no pane is drawn (ImGui needs room)
 TARGET_STEP = 64           # pixels: the 3D view's framebuffer is a whole number of these
 
 
@@ -190,6 +191,9 @@ class Viewer:
         shown = tuple(p for p in panes_of(lesson) if p not in hidden)
         arrangement = completed(chosen or default(*size, state.font_scale, lesson), shown, (), *size, state.font_scale)
         top = bar_height(state.font_scale)
+        if size[0] < MIN_AREA[0] or size[1] - top < MIN_AREA[1]:   # minimised, or too small for any pane
+            self.layout = layout_for(0.0, top, state.font_scale, scene_only=True)
+            return
         # The default follows the window and the text; the teacher's is built once and then ImGui's.
         key = (state.panes.revision, shown, arrangement if chosen is None else None)
         self.docking.dock_space(arrangement, (0.0, top, size[0], size[1] - top), key)
