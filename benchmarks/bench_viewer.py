@@ -3,8 +3,9 @@
     .venv/bin/python benchmarks/bench_viewer.py [--runs 3]
 
 - frame time of the whole 1600x900 frame while the tracer works in the background;
-- after a change: time to the first complete coarse image, and to the full 1-sample
-  pass, at 640x480 on the default scene (the UI drawing frames meanwhile, and idle);
+- after a change: time until a frame shows the new image's coarse pass (UI idle: until
+  it is out), and to the full 1-sample pass, at 640x480 on the default scene (the UI
+  drawing frames meanwhile as the window does, woken by the coarse image; and idle);
 - a click: the frame it happens in (the tree is traced on the viewer's worker), and the
   time until a frame shows the tree (frames drawn back to back meanwhile);
 - 10,000 ray segments: upload and draw.
@@ -17,6 +18,7 @@ import argparse
 import os
 import platform
 import statistics
+import threading
 import time
 
 import numpy as np
@@ -39,15 +41,22 @@ def until(predicate, target=None, viewer=None, timeout=30.0, paced=True) -> floa
     """Seconds until predicate() holds; with a target, frames are drawn meanwhile, paced
     as `raytree view` paces them (Viewer.frame_interval) unless ``paced`` is False."""
     start = time.perf_counter()
+    woken = threading.Event()
+    if viewer is not None:
+        viewer.state.progressive.wake = woken.set          # as the window's post_empty_event
     while not predicate():
         if time.perf_counter() - start > timeout:
             raise TimeoutError
         if target is not None:
             drawn = time.perf_counter()
+            woken.clear()
+            viewer.generation_drawn = viewer.state.progressive.image_generation   # the image this frame shows
             target.draw_frame(viewer.frame)
             target.ctx.finish()
+            if predicate():                                  # this frame showed it
+                break
             if paced:
-                time.sleep(max(0.0, viewer.frame_interval() - (time.perf_counter() - drawn)))
+                woken.wait(max(0.0, viewer.frame_interval() - (time.perf_counter() - drawn)))
         else:
             time.sleep(0.001)
     return time.perf_counter() - start
@@ -82,8 +91,12 @@ def main() -> None:
                 edited = scene.with_settings(width=640, height=480, max_depth=5 if run % 2 else 4)
                 state.set_scene(edited)
                 p = state.progressive
+                job = p.progress.generation
                 kwargs = {"target": target, "viewer": viewer} if drawing else {}
-                coarse.append(until(lambda: p.progress.pass_index >= 1 or p.progress.done, **kwargs))
+                # the coarse image is out, and (UI drawing) a frame has shown it
+                viewer.generation_drawn = None
+                coarse.append(until(lambda: p.image_generation == job
+                                    and (not drawing or viewer.generation_drawn == job), **kwargs))
                 full.append(coarse[-1] + until(lambda: p.progress.pass_index >= 2 or p.progress.done, **kwargs))
             print(f"after a change, {label}: first coarse image {1e3 * statistics.median(coarse):.0f} ms, "
                   f"full 1-sample pass {1e3 * statistics.median(full):.0f} ms (640x480, medians of {args.runs})")

@@ -358,3 +358,15 @@ def test_each_pass_after_the_first_says_how_much_it_changed_the_image_shown(rend
     changes = renderer.progress.changes
     assert [c.name for c in changes] == ["full"] + [f"sample {m}/9" for m in range(2, 10)]
     assert np.mean([c.rms for c in changes[-3:]]) < np.mean([c.rms for c in changes[1:4]])
+
+
+def test_a_job_wakes_its_window_once_when_its_first_image_is_out(renderer, small):
+    """``wake`` (a window's post_empty_event) is called once a job, after its coarse image:
+    the window shows it at once instead of at its next paced frame."""
+    calls = []
+    renderer.wake = lambda: calls.append((renderer.image_generation, renderer.progress.pass_index))
+    generation = renderer.start(small.with_settings(samples_per_pixel=4))
+    assert renderer.wait(120)
+    assert calls == [(generation, 0)]
+    generation = renderer.start(small.with_settings(samples_per_pixel=1))
+    assert renderer.wait(120) and calls[1:] == [(generation, 0)]

@@ -185,6 +185,7 @@ class _Job:
     trace_seconds: float = 0.0   # inside kernel calls only
     running_since: float = 0.0   # after pack and compile
     ended: float | None = None
+    shown: bool = False          # its first image has been handed out
     error: BaseException | None = None
     rays: RayCounts = field(default_factory=RayCounts)
     changes: list[PassChange] = field(default_factory=list)
@@ -209,6 +210,9 @@ class ProgressiveRenderer:
         self._image_generation = 0
         self._version = 0
         self._sizer = BatchSizer(target_seconds)
+        #: Called (from the worker thread, with no lock held) once a job's first image, the
+        #: coarse one, is out: a window loop asleep until its next frame wakes to show it.
+        self.wake = None
 
     # -- the UI thread's side -------------------------------------------------------
 
@@ -430,7 +434,10 @@ class ProgressiveRenderer:
                 return False
             self._image, self._image_generation = image, job.generation
             self._version += 1
+            first, job.shown = not job.shown, True
             if done:
                 job.state, job.ended = "done", time.perf_counter()
                 self._cond.notify_all()
-            return True
+        if first and self.wake is not None:
+            self.wake()
+        return True

@@ -83,6 +83,7 @@ def run_window(make_state, args, start=None, title: str = "raytree") -> int:
     except RuntimeError as error:
         raise UsageError(f"{title}: cannot open a window: {error}") from None
     state = make_state()
+    state.progressive.wake = window.wake           # a new image's coarse pass is shown at once
     lesson = start(state) if start is not None else None
     viewer = Viewer(state, lesson)
     started = time.monotonic()

@@ -239,6 +239,10 @@ class Window(GLTarget):
     def _after_frame(self) -> None:
         self.input.flush_releases()
 
+    def wake(self) -> None:
+        """End a :meth:`wait_events` now; any thread may call it (glfwPostEmptyEvent)."""
+        self._glfw.post_empty_event()
+
     def wait_events(self, timeout: float) -> None:
         """Sleep until input arrives or ``timeout`` seconds pass (the frame pacer's pause)."""
         if timeout > 0:
