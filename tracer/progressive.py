@@ -439,5 +439,8 @@ class ProgressiveRenderer:
                 job.state, job.ended = "done", time.perf_counter()
                 self._cond.notify_all()
         if first and self.wake is not None:
-            self.wake()
+            try:
+                self.wake()
+            except Exception:  # noqa: BLE001 -- a wake that fails only leaves the frame to its pace
+                pass
         return True
