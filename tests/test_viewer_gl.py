@@ -197,3 +197,31 @@ def test_window_input_and_resize_under_xvfb(xvfb_display, tmp_path):
     rgb = np.asarray(Image.open(out).convert("RGB"))
     assert rgb.shape == (500, 900, 3)
     check_triangles(rgb, size=(900, 500))  # viewport follows the new framebuffer size
+
+
+def test_an_edit_that_keeps_the_objects_keeps_their_buffers_and_takes_the_new_colours():
+    """A material slider on a mesh scene: the objects are the same (viewer.edits keeps
+    them), so their vertex buffers stay; the edited colour reaches the uniforms; a moved
+    light changes the scene's extent, so only the plane (drawn around it) is made anew."""
+    import tracer
+    from viewer.edits import with_light, with_material
+    from viewer.gl.scene_renderer import SceneRenderer
+
+    knot = tracer.load_scene(Path(tracer.DEFAULT_SCENE).parent / "knot.toml")
+    name = knot.objects[0].material
+    assert name in knot.materials
+    with gl_target((64, 64)) as target:
+        renderer = SceneRenderer(target.ctx)
+        try:
+            renderer.set_scene(knot)
+            before = [mesh["vao"] for mesh in renderer.meshes]
+            renderer.set_scene(with_material(knot, name, color=(0.1, 0.9, 0.2)))
+            assert [mesh["vao"] for mesh in renderer.meshes] == before
+            assert renderer.meshes[0]["uniforms"]["color"] == (0.1, 0.9, 0.2)
+            far = with_light(knot, 0, position=(0.0, 60.0, 0.0))
+            renderer.set_scene(far)
+            kept = [mesh["vao"] is old for mesh, old in zip(renderer.meshes, before)]
+            planes = [tracer.shapes.of(o.shape).bounds(o.shape) is None for o in far.objects]
+            assert kept == [not plane for plane in planes] and any(planes)
+        finally:
+            renderer.release()

@@ -351,7 +351,11 @@ def preview(shape: Mesh, center, extent: float):
 
 
 def bounds(shape: Mesh) -> np.ndarray:
-    return np.asarray(shape.vertices, np.float64)[np.unique(np.asarray(shape.faces))]
+    """The vertices the faces use (a mask, not a sort: the viewer asks on every edit)."""
+    vertices = np.asarray(shape.vertices, np.float64)
+    used = np.zeros(len(vertices), bool)
+    used[np.asarray(shape.faces).ravel()] = True
+    return vertices[used]
 
 
 def contains(shape: Mesh, p) -> bool:

@@ -25,6 +25,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
+from tracer import shapes
 from tracer.scene import Scene
 from viewer.geometry import object_mesh, scene_extent
 from viewer.lines import LineSet
@@ -163,7 +164,8 @@ class SceneRenderer:
         self.image_prog = ctx.program(vertex_shader=IMAGE_VS, fragment_shader=IMAGE_FS)
         self.line_prog = ctx.program(vertex_shader=LINE_VS, fragment_shader=LINE_FS)
         self.line_corners = ctx.buffer(np.array([0, -1, 0, 1, 1, -1, 1, 1], "f4").tobytes())
-        self.meshes: list[dict] = []          # one per object: vao, buffers, material uniforms
+        self.meshes: list[dict] = []          # one per object: its vao, material uniforms
+        self._geometry: dict = {}             # (id(object), extent or None) -> its buffers
         self.lights: list = []
         self.window: dict | None = None       # texture, vbo, vao
         self.lines: dict[str, dict] = {}      # name -> buffer, vao, count, see_through (points too)
@@ -171,23 +173,42 @@ class SceneRenderer:
     # --- the scene -------------------------------------------------------------------
 
     def set_scene(self, scene: Scene) -> None:
-        """Tessellate every object in world space; planes as squares around the scene."""
-        self._release_meshes()
+        """Tessellate every object in world space; planes as squares around the scene.
+
+        An object the last scene had too (the same object: an edit of a material, a light
+        or the camera keeps them) keeps its buffers, unless it is infinite and the scene's
+        extent moved; only its material's uniforms are set anew. A slider on a 96k-triangle
+        mesh's material does not upload the mesh again."""
         center, radius = scene_extent(scene)
+        extent = (tuple(float(c) for c in center), float(radius))
+        geometry, self.meshes = {}, []
         for obj in scene.objects:
-            positions, normals, indices = object_mesh(obj, 1.25 * radius, center)
+            finite = shapes.of(obj.shape).bounds(obj.shape) is not None   # else drawn around the extent
+            key = (id(obj), None if finite else extent)
+            entry = self._geometry.get(key)
+            if entry is None or entry["object"] is not obj:
+                entry = self._upload_object(obj, center, radius)
+            geometry[key] = entry
             m = scene.material_of(obj)
-            vbo = self.ctx.buffer(np.hstack([positions, normals]).astype("f4").tobytes())
-            ibo = self.ctx.buffer(indices.astype("u4").tobytes())
-            vao = self.ctx.vertex_array(self.mesh_prog, [(vbo, "3f 3f", "in_position", "in_normal")],
-                                        index_buffer=ibo, index_element_size=4)
             uniforms = {"color": tuple(m.color), "spec_color": tuple(m.specular_color), "ks": m.ks,
                         "shininess": max(m.shininess, 1.0), "kr": m.kr, "alpha": 1.0 - 0.8 * m.kt,
                         "color2": tuple(m.checker.color2) if m.checker else (0.0, 0.0, 0.0),
                         "checker_size": m.checker.size if m.checker else 0.0}
-            self.meshes.append({"vao": vao, "vbo": vbo, "ibo": ibo, "uniforms": uniforms,
-                                "translucent": m.kt > 0.0, "center": positions.mean(axis=0)})
+            self.meshes.append({"vao": entry["vao"], "uniforms": uniforms, "translucent": m.kt > 0.0,
+                                "center": entry["center"]})
+        for key, entry in self._geometry.items():
+            if geometry.get(key) is not entry:
+                self._release(entry)
+        self._geometry = geometry
         self.lights = list(scene.lights[:MAX_LIGHTS])
+
+    def _upload_object(self, obj, center, radius) -> dict:
+        positions, normals, indices = object_mesh(obj, 1.25 * radius, center)
+        vbo = self.ctx.buffer(np.hstack([positions, normals]).astype("f4").tobytes())
+        ibo = self.ctx.buffer(indices.astype("u4").tobytes())
+        vao = self.ctx.vertex_array(self.mesh_prog, [(vbo, "3f 3f", "in_position", "in_normal")],
+                                    index_buffer=ibo, index_element_size=4)
+        return {"object": obj, "vao": vao, "vbo": vbo, "ibo": ibo, "center": positions.mean(axis=0)}
 
     def set_window_image(self, image, corners) -> None:
         """Show ``image`` (row 0 = top = the wt side, column 0 = the wl side) on the window
@@ -335,9 +356,9 @@ class SceneRenderer:
                 obj.release()
 
     def _release_meshes(self) -> None:
-        for mesh in self.meshes:
-            self._release(mesh)
-        self.meshes = []
+        for entry in self._geometry.values():
+            self._release(entry)
+        self._geometry, self.meshes = {}, []
 
     def release(self) -> None:
         """Free every GL object this renderer made; idempotent."""
