@@ -360,13 +360,14 @@ def test_each_pass_after_the_first_says_how_much_it_changed_the_image_shown(rend
     assert np.mean([c.rms for c in changes[-3:]]) < np.mean([c.rms for c in changes[1:4]])
 
 
-def test_a_job_wakes_its_window_once_when_its_first_image_is_out(renderer, small):
-    """``wake`` (a window's post_empty_event) is called once a job, after its coarse image:
-    the window shows it at once instead of at its next paced frame."""
+def test_a_job_wakes_its_window_when_its_first_and_its_last_image_are_out(renderer, small):
+    """``wake`` (a window's post_empty_event) is called after a job's coarse image and after
+    its finished one, not for the images between: the window shows those two at once
+    instead of at its next paced frame."""
     calls = []
-    renderer.wake = lambda: calls.append((renderer.image_generation, renderer.progress.pass_index))
+    renderer.wake = lambda: calls.append((renderer.image_generation, renderer.progress.done))
     generation = renderer.start(small.with_settings(samples_per_pixel=4))
     assert renderer.wait(120)
-    assert calls == [(generation, 0)]
+    assert calls == [(generation, False), (generation, True)]
     generation = renderer.start(small.with_settings(samples_per_pixel=1))
-    assert renderer.wait(120) and calls[1:] == [(generation, 0)]
+    assert renderer.wait(120) and calls[2:] == [(generation, False), (generation, True)]

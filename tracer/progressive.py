@@ -210,8 +210,9 @@ class ProgressiveRenderer:
         self._image_generation = 0
         self._version = 0
         self._sizer = BatchSizer(target_seconds)
-        #: Called (from the worker thread, with no lock held) once a job's first image, the
-        #: coarse one, is out: a window loop asleep until its next frame wakes to show it.
+        #: Called (from the worker thread, with no lock held) when a job's first image (the
+        #: coarse one) and its last are out: a window loop asleep until its next frame wakes
+        #: to show them at once.
         self.wake = None
 
     # -- the UI thread's side -------------------------------------------------------
@@ -438,7 +439,7 @@ class ProgressiveRenderer:
             if done:
                 job.state, job.ended = "done", time.perf_counter()
                 self._cond.notify_all()
-        if first and self.wake is not None:
+        if (first or done) and self.wake is not None:
             try:
                 self.wake()
             except Exception:  # noqa: BLE001 -- a wake that fails only leaves the frame to its pace

@@ -112,17 +112,18 @@ class Viewer:
 
     def frame_interval(self) -> float:
         """Seconds until the next frame is worth drawing unprompted: 30 frames/s while a
-        pixel's tree is being traced, 10 while the image fills in, 4 when nothing moves; input wakes the loop
-        at once. On a CPU-rendered display the frames share the cores with the tracer:
-        drawing more only slows it (at 20 frames/s the full 640x480 pass took twice as long
-        here, and the first coarse image came no sooner; at 30 until the coarse image, later)."""
+        pixel's tree is being traced, 5 while the image fills in, 4 when nothing moves; input
+        wakes the loop at once, and so does a new image's first and last pass (the tracer's
+        ``wake``). On a CPU-rendered display the frames share the cores with the tracer:
+        drawing more only slows it (the full 640x480 pass with the UI drawing took 195-212 ms
+        here at 5 frames/s, 231-234 at 10, twice as long at 20)."""
         job = self.state.progressive
         if self.lesson is not None and self.lesson.animating:       # lessons: animate at frame rate
             return 1 / 30
         if self.state.busy:                  # a clicked pixel's tree is on its way (tens of ms)
             return 1 / 30
         busy = not job.progress.done or job.version != self._drawn.get("image")
-        return 1 / 10 if busy else 0.25
+        return 1 / 5 if busy else 0.25
 
     def close(self) -> None:
         """Release the GL objects (the state is its owner's to close)."""
