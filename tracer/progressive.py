@@ -26,6 +26,7 @@ kernels should be launched from one thread only.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -43,6 +44,9 @@ COARSE_BLOCK = 8
 #: Seconds one kernel call should take: long enough to keep the cores busy, short
 #: enough that a cancel is felt within a frame or two.
 TARGET_SECONDS = 0.03
+#: Pixels a pass's change is measured on at most (640x480: every third pixel of every third
+#: row; the whole image took 13-23 ms a pass there, between two passes).
+CHANGE_PIXELS = 1 << 16
 #: Calls the coarse pass is split into (it costs 1/64 of a full pass; the split
 #: measures what each band of rows costs, for the full pass's batches).
 COARSE_BANDS = 16
@@ -145,7 +149,9 @@ class BatchSizer:
 class PassChange:
     """How much one pass changed the image as shown: the RMS and the largest difference
     from the image the pass before left, in 8-bit levels of the displayed (gamma-corrected)
-    image. Below one level, more samples change little a student can see."""
+    image. Below one level, more samples change little a student can see. Measured on
+    every k-th pixel of every k-th row, k the smallest that leaves at most CHANGE_PIXELS
+    (every pixel of an image that size or smaller): it sits between two passes."""
 
     name: str
     rms: float
@@ -417,7 +423,9 @@ class ProgressiveRenderer:
 
     def _record_change(self, job: _Job, p: Pass, display: np.ndarray, before: np.ndarray | None) -> np.ndarray:
         """The pass's :class:`PassChange` (none for the first); returns the image it left, in levels."""
-        levels = to_8bit(display, job.scene.render.gamma).astype(np.int16)
+        height, width = display.shape[:2]
+        k = max(1, math.ceil(math.sqrt(height * width / CHANGE_PIXELS)))
+        levels = to_8bit(display[::k, ::k], job.scene.render.gamma).astype(np.int16)
         if before is not None:
             difference = levels - before
             change = PassChange(p.name, float(np.sqrt(np.mean(difference.astype(np.float64) ** 2))),
