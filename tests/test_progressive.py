@@ -371,3 +371,21 @@ def test_a_job_wakes_its_window_when_its_first_and_its_last_image_are_out(render
     assert calls == [(generation, False), (generation, True)]
     generation = renderer.start(small.with_settings(samples_per_pixel=1))
     assert renderer.wait(120) and calls[2:] == [(generation, False), (generation, True)]
+
+
+def test_a_large_image_s_change_is_measured_on_a_grid_of_its_pixels(renderer, small):
+    """320x240 is more than CHANGE_PIXELS: every other pixel of every other row."""
+    from tracer.output import to_8bit
+    from tracer.progressive import CHANGE_PIXELS
+
+    scene = small.with_settings(width=320, height=240, samples_per_pixel=1)
+    assert 320 * 240 > CHANGE_PIXELS >= 160 * 120
+    renderer.start(scene)
+    assert renderer.wait(120)
+    (change,) = renderer.progress.changes
+    image = tracer.render(scene).image
+    blocks = np.repeat(np.repeat(image[::COARSE_BLOCK, ::COARSE_BLOCK], COARSE_BLOCK, 0), COARSE_BLOCK, 1)
+    gamma = scene.render.gamma
+    difference = (to_8bit(image[::2, ::2], gamma).astype(int) - to_8bit(blocks[:240:2, :320:2], gamma).astype(int))
+    assert change.rms == pytest.approx(np.sqrt((difference ** 2).mean()), rel=1e-12)
+    assert change.largest == np.abs(difference).max()
