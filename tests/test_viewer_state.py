@@ -367,3 +367,19 @@ def test_an_edit_of_the_other_tables_keeps_the_objects_and_still_checks_everythi
     assert any("gives back more light than it receives" in w for w in bright.warnings)
     with pytest.raises(SceneError, match=r"^edit: \[camera\]: window must have wl < wr"):
         with_camera(knot, window=(1.0, -1.0, -0.75, 0.75))
+
+
+def test_checked_objects_must_still_name_a_defined_material_with_the_loader_s_words():
+    from tracer.loader import parse_scene
+    from tracer.table import SceneError
+    from tracer.writer import scene_to_dict
+
+    scene = tracer.load_scene()
+    name = scene.objects[0].material
+    messages = []
+    for tables, objects in ((scene_to_dict(scene, objects=False), scene.objects), (scene_to_dict(scene), None)):
+        del tables["material"][name]
+        with pytest.raises(SceneError) as caught:
+            parse_scene(tables, "s.toml", objects)
+        messages.append(str(caught.value))
+    assert messages[0] == messages[1] and f"material names no material '{name}'" in messages[0]

@@ -104,11 +104,11 @@ def parse_scene(data: dict, source: str | Path = "<scene>", objects: tuple | Non
     if objects is None:
         objects = [_object(file, base, k, t, materials, warnings)
                    for k, t in enumerate(_array_of_tables(file, data, "object"))]
-    for k, obj in enumerate(objects):
-        if obj.material not in materials and obj.material != DEFAULT_MATERIAL_NAME:
-            valid = ", ".join(materials) or "none are defined"
-            raise SceneError(f"{file}: object {k} ({obj.kind}): material names no material '{obj.material}'; "
-                             f"defined: {valid}")
+    else:                                        # checked when they came in, but for their materials
+        for k, obj in enumerate(objects):
+            problem = _material_problem(obj.material, materials)
+            if problem:
+                raise SceneError(f"{file}: object {k} ({obj.kind}): material {problem}")
     scene = Scene(camera=camera, image=image, render=render, lights=lights, materials=materials,
                   objects=tuple(objects), source=Path(source) if isinstance(source, Path) else None)
     growth = limits.growth_problem(scene)
@@ -224,6 +224,14 @@ def _materials(file: str, tables) -> dict[str, Material]:
 COMMON_KEYS = ("shape", "material", "name", "transform")
 
 
+def _material_problem(material: str, materials: dict) -> str | None:
+    """Why an object cannot use ``material`` (it names none of ``materials``), or None."""
+    if material in materials or material == DEFAULT_MATERIAL_NAME:
+        return None
+    valid = ", ".join(materials) or "none are defined"
+    return f"names no material '{material}'{_did_you_mean(material, materials)}; defined: {valid}"
+
+
 def _object(file: str, base: Path, k: int, data, materials: dict, warnings: list) -> SceneObject:
     if not isinstance(data, dict):
         raise SceneError(f"{file}: object {k}: must be a table, written [[object]]")
@@ -238,9 +246,9 @@ def _object(file: str, base: Path, k: int, data, materials: dict, warnings: list
     shape_module = shapes.module(kind)
     t = _Table(file, f"object {k} ({kind})", data, COMMON_KEYS + shape_module.KEYS)
     material = t.string("material", DEFAULT_MATERIAL_NAME)
-    if material not in materials and material != DEFAULT_MATERIAL_NAME:
-        valid = ", ".join(materials) or "none are defined"
-        t.fail(f"names no material '{material}'{_did_you_mean(material, materials)}; defined: {valid}", "material")
+    problem = _material_problem(material, materials)
+    if problem:
+        t.fail(problem, "material")
     t.base = base
     shape = shape_module.parse(t, warnings)
     transform = _transform(t) if t.has("transform") else None
