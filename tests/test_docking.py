@@ -26,8 +26,10 @@ def test_the_default_tiles_the_area_and_widens_the_right_column_with_the_text(si
     assert set(at) == set(FULL)
     covered = sum(w * h for _, _, w, h in at.values())
     x, y, w, h = area
-    # the panes cover the area but for the splitters: 2 across, and 1 under each column's top row
-    assert covered == pytest.approx(w * h - SPLITTER * h * 2 - SPLITTER * (w - at["controls"][2] - SPLITTER), abs=2 * h)
+    # the panes cover the area but for the splitters: one down the whole height (before the
+    # controls), one across the left part, and one down each of its two rows
+    left = w - at["controls"][2] - SPLITTER
+    assert covered == w * h - SPLITTER * h - SPLITTER * left - SPLITTER * (h - SPLITTER)
     for a in at.values():
         for b in at.values():
             if a is not b:
@@ -38,7 +40,8 @@ def test_the_default_tiles_the_area_and_widens_the_right_column_with_the_text(si
 
 def test_a_hidden_pane_gives_its_room_to_the_other_part_of_its_split():
     arrangement, area = default(1600, 900), (0.0, 21.0, 1600.0, 879.0)
-    at, without = rects(arrangement, area), rects(arrangement, area, hidden={"tree"})
+    shown = tuple(p for p in FULL if p != "tree")
+    at, without = rects(arrangement, area), rects(completed(arrangement, shown, (), 1600, 900), area)
     assert "tree" not in without
     x, y, w, h = at["inspector"]
     assert without["inspector"] == (x, y, at["tree"][0] + at["tree"][2] - x, h)

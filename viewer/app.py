@@ -62,10 +62,16 @@ def layout_for(width: float, height: float, text_scale: float = 1.0, scene_only:
     top = bar_height(text_scale)
     if scene_only:
         return Layout(scene=(0, top, width, height - top), image=NONE, controls=NONE, inspector=NONE, diagram=NONE)
-    shown = panes_of(lesson)
-    arrangement = completed(arrangement or default(width, height, text_scale, lesson), shown, hidden,
+    shown = tuple(p for p in panes_of(lesson) if p not in hidden)
+    arrangement = completed(arrangement or default(width, height, text_scale, lesson), shown, (),
                             width, height, text_scale)
-    at = rects(arrangement, (0.0, top, float(width), height - top), hidden)
+    return _layout_of(arrangement, (0.0, top, float(width), height - top), text_scale)
+
+
+def _layout_of(arrangement: Arrangement, area, text_scale: float) -> Layout:
+    """The panes' rectangles where ``arrangement`` (every pane in it shown) puts them in
+    ``area``; the 3D view is its pane's rectangle under the tab."""
+    at = rects(arrangement, area)
     x, y, w, h = at.get("scene", NONE)
     tab = bar_height(text_scale)
     scene = (x, y + tab, w, max(h - tab, 0.0)) if w > 0 else NONE
@@ -188,17 +194,18 @@ class Viewer:
         what the teacher changes by dragging goes back into the state. A hidden pane is left
         out of the build (ImGui would drop its empty place), so its neighbours take its room."""
         state, lesson = self.state, self.lesson is not None
-        chosen, hidden = state.panes.arrangement, state.panes.hidden
-        shown = tuple(p for p in panes_of(lesson) if p not in hidden)
-        arrangement = completed(chosen or default(*size, state.font_scale, lesson), shown, (), *size, state.font_scale)
         top = bar_height(state.font_scale)
         if size[0] < MIN_AREA[0] or size[1] - top < MIN_AREA[1]:   # minimised, or too small for any pane
             self.layout = layout_for(0.0, top, state.font_scale, scene_only=True)
             return
+        chosen = state.panes.arrangement
+        shown = tuple(p for p in panes_of(lesson) if p not in state.panes.hidden)
+        arrangement = completed(chosen or default(*size, state.font_scale, lesson), shown, (), *size, state.font_scale)
+        area = (0.0, top, size[0], size[1] - top)
         # The default follows the window and the text; the teacher's is built once and then ImGui's.
         key = (state.panes.revision, shown, arrangement if chosen is None else None)
-        self.docking.dock_space(arrangement, (0.0, top, size[0], size[1] - top), key)
-        self.layout = layout_for(*size, state.font_scale, lesson=lesson, arrangement=chosen, hidden=hidden)
+        self.docking.dock_space(arrangement, area, key)
+        self.layout = _layout_of(arrangement, area, state.font_scale)
         for pane in shown:
             self.docking.place(pane)                 # a floating pane: its rectangle, after a build
             self._draw_pane(pane, None)

@@ -166,15 +166,11 @@ def completed(arrangement: Arrangement, panes: tuple[str, ...], hidden, width: f
     root = _only(arrangement.root, panes)
     floating = tuple((p, r) for p, r in arrangement.floating if p in panes)
     placed = set(leaves(root) if root is not None else ()) | {p for p, _ in floating} | set(hidden)
+    home = default(width, height, text_scale, "lesson" in panes).root
     for pane in panes:
-        if pane in placed:
-            continue
-        if root is None:
-            root = Tabs((pane,))
-        else:
-            home = default(width, height, text_scale, "lesson" in panes)
-            root = _put_back(root, pane, home.root)
-        placed.add(pane)
+        if pane not in placed:
+            root = Tabs((pane,)) if root is None else _put_back(root, pane, home)
+            placed.add(pane)
     return Arrangement(root, floating)
 
 
@@ -202,7 +198,7 @@ def _put_back(root: Node, pane: str, home: Node) -> Node:
             alone = Tabs((pane,))
             return _wrap(root, beside, lambda place: dataclasses.replace(
                 split, first=alone if first_side else place, second=place if first_side else alone))
-    return _add_tab(root, pane, None)
+    return _add_tab(root, pane)                 # (a pane the default does not have)
 
 
 def _ancestors(node: Node, pane: str) -> list[Split]:
@@ -223,16 +219,11 @@ def _wrap(node: Node, panes: set, around) -> Node:
     return around(node)
 
 
-def _add_tab(node: Node, pane: str, beside: str | None) -> Node:
+def _add_tab(node: Node, pane: str) -> Node:
+    """``node`` with ``pane`` a tab of its first place."""
     if isinstance(node, Tabs):
-        if beside is None or beside in node.panes:
-            return Tabs(node.panes + (pane,), node.front)
-        return node
-    if beside is None:
-        return dataclasses.replace(node, first=_add_tab(node.first, pane, None))
-    if beside in set(leaves(node.first)):
-        return dataclasses.replace(node, first=_add_tab(node.first, pane, beside))
-    return dataclasses.replace(node, second=_add_tab(node.second, pane, beside))
+        return Tabs(node.panes + (pane,), node.front)
+    return dataclasses.replace(node, first=_add_tab(node.first, pane))
 
 
 # ---- sessions ---------------------------------------------------------------------------------

@@ -39,37 +39,27 @@ def window_name(pane: str, title: str | None = None) -> str:
 
 # ---- where each pane lands, with no ImGui -------------------------------------------------------
 
-def rects(arrangement: Arrangement, area, hidden=()) -> dict[str, tuple]:
-    """Each shown pane's rectangle (x, y, w, h, in points) in the dock space ``area``: the
-    front tab of each leaf gets its leaf's, a floating pane its own; a leaf whose panes are
-    all hidden gives its room to the other part of its split."""
-    out = {pane: rect for pane, rect in arrangement.floating if pane not in hidden}
+def rects(arrangement: Arrangement, area) -> dict[str, tuple]:
+    """Each pane's rectangle (x, y, w, h, in points) in the dock space ``area``: the front
+    tab of each place gets the place's, a floating pane its own. (A hidden pane is not in
+    the arrangement built: :func:`viewer.arrangement.completed` leaves it out.)"""
+    out = dict(arrangement.floating)
     if arrangement.root is not None:
-        _place(arrangement.root, tuple(area), set(hidden), out)
+        _place(arrangement.root, tuple(area), out)
     return out
 
 
-def _visible(node, hidden) -> bool:
-    return any(p not in hidden for p in leaves(node))
-
-
-def _place(node, rect, hidden, out) -> None:
+def _place(node, rect, out) -> None:
     if isinstance(node, Tabs):
-        shown = [p for p in node.panes if p not in hidden]
-        if shown:
-            out[node.front if node.front in shown else shown[0]] = rect
+        out[node.shown()] = rect
         return
-    first, second = _parts(node, rect, _visible(node.first, hidden), _visible(node.second, hidden))
-    if first is not None:
-        _place(node.first, first, hidden, out)
-    if second is not None:
-        _place(node.second, second, hidden, out)
+    first, second = _parts(node, rect)
+    _place(node.first, first, out)
+    _place(node.second, second, out)
 
 
-def _parts(node: Split, rect, first_shown: bool = True, second_shown: bool = True):
-    """The two parts of a split's rectangle, as ImGui sizes them (one alone takes it all)."""
-    if not (first_shown and second_shown):
-        return (rect if first_shown else None), (rect if second_shown else None)
+def _parts(node: Split, rect):
+    """The two parts of a split's rectangle, as ImGui sizes them."""
     x, y, w, h = rect
     axis = 0 if node.axis == "x" else 1
     length = (w, h)[axis]
@@ -94,10 +84,11 @@ class Docking:
         self.baseline: Arrangement | None = None   # what ImGui showed once the build settled
         self.arrangement: Arrangement | None = None
         self.to_place: dict[str, tuple] = {}       # floating panes: their rectangle, on the frame after a build
+        self.dock_id = 0
 
-    def dock_space(self, arrangement: Arrangement, area, key) -> bool:
+    def dock_space(self, arrangement: Arrangement, area, key) -> None:
         """Submit the dock space over ``area``; (re)build ``arrangement`` in it when ``key``
-        changed. Returns whether this frame built it (a floating pane then takes its rectangle)."""
+        changed (its floating panes then take their rectangles: :meth:`place`)."""
         x, y, w, h = area
         imgui.set_next_window_pos((x, y))
         imgui.set_next_window_size((w, h))
@@ -107,8 +98,7 @@ class Docking:
         imgui.begin(HOST, None, HOST_FLAGS)
         imgui.pop_style_var(3)
         dock_id = imgui.get_id("panes")
-        built = key != self.built_key
-        if built:
+        if key != self.built_key:
             self._build(dock_id, arrangement, (w, h))
             self.built_key, self.frames, self.baseline = key, 0, None
         self.arrangement = arrangement
@@ -116,7 +106,6 @@ class Docking:
         imgui.dock_space(dock_id, (w, h), NODE_FLAGS)
         imgui.end()
         self.dock_id = dock_id
-        return built
 
     def _build(self, dock_id: int, arrangement: Arrangement, size) -> None:
         D.dock_builder_remove_node(dock_id)
@@ -173,8 +162,8 @@ class Docking:
 
 
 def read_arrangement(panes, dock_id: int) -> Arrangement:
-    """The dock tree ImGui holds for ``panes`` (hidden ones keep their place in it), and the
-    panes that float."""
+    """The dock tree ImGui holds for ``panes`` (those shown: a hidden one is not in it), and
+    the panes that float."""
     leaf_of, floating, nodes, parent_of = {}, [], {}, {}
     for pane in panes:
         window = D.find_window_by_name(f"###{pane}")
