@@ -37,9 +37,14 @@ def frame_ms(target, viewer) -> float:
     return 1e3 * (time.perf_counter() - start)
 
 
+#: The image generation the last frame ``until`` drew began with: the image that frame shows.
+DRAWN = {"generation": None}
+
+
 def until(predicate, target=None, viewer=None, timeout=30.0, paced=True) -> float:
     """Seconds until predicate() holds; with a target, frames are drawn meanwhile, paced
-    as `raytree view` paces them (Viewer.frame_interval) unless ``paced`` is False."""
+    as `raytree view` paces them (Viewer.frame_interval) unless ``paced`` is False, and
+    woken as the window is (the tracer's ``wake``); predicate() is asked after each frame too."""
     start = time.perf_counter()
     woken = threading.Event()
     if viewer is not None:
@@ -50,7 +55,7 @@ def until(predicate, target=None, viewer=None, timeout=30.0, paced=True) -> floa
         if target is not None:
             drawn = time.perf_counter()
             woken.clear()
-            viewer.generation_drawn = viewer.state.progressive.image_generation   # the image this frame shows
+            DRAWN["generation"] = viewer.state.progressive.image_generation   # the image this frame shows
             target.draw_frame(viewer.frame)
             target.ctx.finish()
             if predicate():                                  # this frame showed it
@@ -94,9 +99,9 @@ def main() -> None:
                 job = p.progress.generation
                 kwargs = {"target": target, "viewer": viewer} if drawing else {}
                 # the coarse image is out, and (UI drawing) a frame has shown it
-                viewer.generation_drawn = None
+                DRAWN["generation"] = None
                 coarse.append(until(lambda: p.image_generation == job
-                                    and (not drawing or viewer.generation_drawn == job), **kwargs))
+                                    and (not drawing or DRAWN["generation"] == job), **kwargs))
                 full.append(coarse[-1] + until(lambda: p.progress.pass_index >= 2 or p.progress.done, **kwargs))
             print(f"after a change, {label}: first coarse image {1e3 * statistics.median(coarse):.0f} ms, "
                   f"full 1-sample pass {1e3 * statistics.median(full):.0f} ms (640x480, medians of {args.runs})")
