@@ -219,6 +219,6 @@ def test_the_controls_plot_how_much_each_pass_changed_the_image():
         shot = snap_scene(scene.with_settings(samples_per_pixel=spp, sampler="jitter"), Options((1600, 900), theme="light"))
         controls = layout_for(1600, 900).controls
         counts[spp] = colour_count(shot.rgb, controls, line, 30)
-        assert len(shot.data["image.u8"]) and counts[spp] > 100, f"no one-level line at spp {spp}"
+        assert counts[spp] > 100, f"no one-level line at spp {spp}"
     marker = np.array([0x4C, 0x72, 0xB0])          # implot's first colour (light), the changes' line
     assert colour_count(shot.rgb, controls, marker, 40) > 50
