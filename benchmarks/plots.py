@@ -13,8 +13,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 from benchmarks.errors import STEP, TIE, pareto_front, shown  # noqa: E402
 
 #: Okabe–Ito, as the viewer's rays (docs: classroom conventions).
-COLORS = {"samples": "#0072B2", "depth": "#D55E00", "threshold": "#009E73", "cross": "#CC79A7"}
-MARKERS = {"samples": "o", "depth": "s", "threshold": "^", "cross": "D"}
+COLORS = {"samples": "#0072B2", "depth": "#D55E00", "threshold": "#009E73", "cross": "#CC79A7",
+          "precision": "#E69F00"}
+MARKERS = {"samples": "o", "depth": "s", "threshold": "^", "cross": "D", "precision": "x"}
 
 
 def error_against_time(results: list[dict], path: Path) -> Path:
@@ -30,7 +31,8 @@ def error_against_time(results: list[dict], path: Path) -> Path:
             pts = [r for r in data if r["group"] == group]
             if pts:
                 ax.scatter([r["seconds"] for r in pts], [max(r["rmse"], 1e-7) for r in pts], s=22,
-                           c=COLORS[group], marker=MARKERS[group], label=group, alpha=0.8)
+                           c=COLORS[group], marker=MARKERS[group], alpha=0.8,
+                           label="float32 (the rest float64)" if group == "precision" else group)
         front = [data[k] for k in pareto_front([(r["seconds"], r["rmse"]) for r in data], TIE)]
         ax.plot([r["seconds"] for r in front], [max(r["rmse"], 1e-7) for r in front], "-", color="black", lw=1)
         ax.scatter([r["seconds"] for r in front], [max(r["rmse"], 1e-7) for r in front], s=70,

@@ -32,7 +32,7 @@ def machine_section(r: dict) -> list[str]:
              f"{m['numba_threads']} threads, numpy {m['numpy']}, Python {m['python']}; {m['platform']}.", "",
              f"Over the whole run ({r['seconds']:.0f} s): {load.summary()}.", ""]
     busy = [name for name, l in (("the headline", r["headline_load"]), *((s["name"], s["load"]) for s in r["sweeps"]),
-                                 ("casting", r["casting_load"]), ("scaling", r["scaling_load"])) if l.busy]
+                                 ("precision", r["precision_load"]), ("casting", r["casting_load"]), ("scaling", r["scaling_load"])) if l.busy]
     if load.busy or busy:
         lines += [f"> **Warning: other work was running** during {', '.join(busy) or 'the run'}. "
                   "Absolute times here are slower and noisier than on an idle machine; the ratios to the "
@@ -183,12 +183,58 @@ def scaling_section(r: dict, out: Path) -> list[str]:
             f"![scaling]({name})", ""]
 
 
+def precision_section(r: dict) -> list[str]:
+    p, cfg = r["precision"], r["config"]
+    h = p["headline"]
+    t64, t32 = h["times"]["float64"], h["times"]["float32"]
+    w, ht = cfg.headline
+    e = h["error"]
+    lines = ["## Precision: float32 against float64", "",
+             "The float32 build of the kernel (`tracer.float32`: the same source with every float made float32, "
+             "the self-intersection offset scaled to float32's rounding, 1e-5 instead of 1e-11) against the "
+             f"model's float64. Load: {r['precision_load'].summary()}.", "",
+             f"Headline image ({w}×{ht}, 1 sample, depth 5), {len(t64.runs)} alternating runs each: float64 "
+             f"{_t(t64)}, float32 {_t(t32)}: float32 is **{h['speedup']:.2f}×** as fast "
+             f"({h['low']:.2f}–{h['high']:.2f}× per pair). Its image against float64's: RMSE {e['rmse']:.4f}, "
+             f"largest error {e['max_abs']:.3f}, {e['share_off']:.2%} of pixels off by more than 1/255; rays "
+             f"{h['rays']['float32']:,} against {h['rays']['float64']:,}.", ""]
+    rows = []
+    for s in r["sweeps"]:
+        by_setting = {(x["spp"], x["sampler"], x["max_depth"], x["min_contribution"], x["precision"]): x
+                      for x in s["rows"]}
+        for x in (x for x in s["rows"] if x["precision"] == "float32"):
+            d = by_setting.get((x["spp"], x["sampler"], x["max_depth"], x["min_contribution"], "float64"))
+            if d is not None:
+                rows.append([s["name"], d["label"], _s(d["seconds"]), _s(x["seconds"]),
+                             f"{d['seconds'] / x['seconds']:.2f}×", f"{d['rmse']:.4f} / {x['rmse']:.4f}",
+                             f"{d['share_off']:.1%} / {x['share_off']:.1%}"])
+    if rows:
+        lines += ["The same settings of each swept scene in both, against the same converged reference "
+                  "(float32's rows are in the plot and in `sweep.csv` too):", "",
+                  *_table(["scene", "setting", "float64", "float32", "float32 speed-up", "RMSE 64 / 32",
+                           "off > 1/255, 64 / 32"], rows), ""]
+    cases = [[x["case"], x["what"], f"{x['rmse']:.4f}", f"{x['max_abs']:.3f}", f"{x['share_off']:.2%}",
+              "same" if x["rays64"] == x["rays32"] else f"{x['rays32'] - x['rays64']:+,}"]
+             for x in p["hard_cases"]]
+    lines += ["The hard cases (docs/hard-cases.md), each float32 image against its float64 one, which the "
+              "test suite holds to the exact answers:", "",
+              *_table(["case", "what", "RMSE", "max abs", "off > 1/255", "rays, 32 vs 64"], cases), "",
+              "float64 stays the default: " + _precision_verdict(h, p["hard_cases"]), ""]
+    return lines
+
+
+def _precision_verdict(h: dict, cases: list[dict]) -> str:
+    """One line from the figures: what float32 buys here, and where it breaks."""
+    worst = max(cases, key=lambda x: x["share_off"])
+    gain = (f"float32 bought {h['speedup']:.2f}× on the headline image" if h["speedup"] >= 1.05
+            else f"float32 bought no speed on the headline image ({h['speedup']:.2f}×: scalar float and double "
+                 "arithmetic cost the same on this CPU, and the kernel is not vectorised over rays)")
+    return (f"{gain}, and its worst hard case, {worst['case']}, has {worst['share_off']:.0%} of pixels off by "
+            "more than 1/255 (float32 resolves a point 10,000 units out to about 0.001).")
+
+
 def not_measured() -> list[str]:
     return ["## Not in this report", "",
-            "- A float32 kernel (issue 12's precision part): not written. Each shape's kernel code "
-            "(tracer/shapes/) computes with float64 literals, and the robustness rules' bounds (the offset "
-            "scale 1e-11, the stable quadratic, the watertight test) are float64's; a float32 variant needs "
-            "them made generic in the type first. Every figure here is float64.",
             "- The viewer's live side (a plot of the image's change per pass): not part of `raytree bench`.", ""]
 
 
@@ -209,7 +255,8 @@ def write(r: dict, out: Path) -> str:
              f"**{head['ratio']:.1f}×** the numpy peer in the same run, on {r['machine']['cpu']} "
              f"({r['machine']['cores_usable']} cores) with {r['load'].summary()}"
              + (" — **other work was running**" if r["load"].busy else "") + ". " + default_advice(r), "",
-             *machine_section(r), *headline_section(r), *sweep_section(r, out), *casting_section(r),
+             *machine_section(r), *headline_section(r), *sweep_section(r, out), *precision_section(r),
+             *casting_section(r),
              *scaling_section(r, out), *not_measured()]
     text = "\n".join(lines)
     (out / "report.md").write_text(text, encoding="utf-8")

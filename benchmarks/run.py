@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import tracer
-from benchmarks import errors, peers, scaling, startup, sweep
+from benchmarks import errors, peers, precision, scaling, startup, sweep
 from benchmarks.machine import LoadMeter, machine_info
 from tracer.loader import ASSETS
 
@@ -122,6 +122,11 @@ def run(config: Config, out: Path, log=print) -> dict:
         log(f"  kernel {head['rays'] / head['kernel'].median / 1e6:.1f} Mrays/s, {head['ratio']:.1f}x the numpy peer")
         log("speed against error")
         sweeps = speed_against_error(config, log)
+        log("precision: float32 against float64")
+        with LoadMeter() as precision_meter:
+            single = {"headline": precision.headline(headline_scene, config.repeats),
+                      "hard_cases": precision.run_hard_cases()}
+        log(f"  float32 {single['headline']['speedup']:.2f}x as fast as float64 on the headline image")
         log("ray casting against the peers")
         with LoadMeter() as cast_meter:
             casts = cast_cases(config)
@@ -129,7 +134,8 @@ def run(config: Config, out: Path, log=print) -> dict:
         with LoadMeter() as scale_meter:
             scales = scaling.run_scaling(config)
     results = {"config": config, "machine": info, "compile": compile_, "parallel": parallel, "headline": head,
-               "headline_load": head_meter.load, "sweeps": sweeps, "casting": casts, "casting_load": cast_meter.load,
+               "headline_load": head_meter.load, "sweeps": sweeps, "precision": single,
+               "precision_load": precision_meter.load, "casting": casts, "casting_load": cast_meter.load,
                "scaling": scales, "scaling_load": scale_meter.load, "load": whole.load,
                "seconds": time.perf_counter() - started, "date": time.strftime("%Y-%m-%d %H:%M")}
     text = report.write(results, out)

@@ -24,19 +24,22 @@ from tracer.pack import pack
 @dataclass(frozen=True)
 class Setting:
     """What a teacher can turn: samples per pixel (k×k grid, centred or jittered), max_depth,
-    min_contribution (slides 24, 30–31)."""
+    min_contribution (slides 24, 30–31); and the kernel's precision (float64, the model's,
+    or the float32 build of tracer.float32)."""
 
     spp: int = 1
     sampler: str = "grid"
     max_depth: int = 5
     min_contribution: float = 0.0
     seed: int = 0
+    precision: str = "float64"
 
     @property
     def label(self) -> str:
         samples = "1 spp" if self.spp == 1 else f"{self.spp} spp {self.sampler}"
         threshold = f", c {self.min_contribution:g}" if self.min_contribution else ""
-        return f"{samples}, depth {self.max_depth}{threshold}"
+        single = f", {self.precision}" if self.precision != "float64" else ""
+        return f"{samples}, depth {self.max_depth}{threshold}{single}"
 
     def changes(self) -> dict:
         return {"samples_per_pixel": self.spp, "sampler": self.sampler if self.spp > 1 else "grid",
@@ -44,22 +47,30 @@ class Setting:
 
 
 class SceneTracer:
-    """One scene at one image size, packed once: ``render(setting)`` → (image, rays, seconds)."""
+    """One scene at one image size, packed once (per precision): ``render(setting)`` →
+    (image, rays, seconds)."""
 
     def __init__(self, scene, width: int, height: int):
         self.scene = scene.with_settings(width=width, height=height)
-        start = time.perf_counter()
-        self.geometry = pack(self.scene)
-        self.pack_seconds = time.perf_counter() - start
         self.pixels = tracing.all_pixels(width, height)
-        tracing.render_pixels(self.geometry, self.pixels[:0], 0, 0)   # compile (or load) off the clock
+        self._geometry = {}
+        start = time.perf_counter()
+        self.geometry("float64")
+        self.pack_seconds = time.perf_counter() - start
+
+    def geometry(self, precision: str):
+        """The scene packed for ``precision``, once; its kernel compiled (or loaded) off the clock."""
+        if precision not in self._geometry:
+            self._geometry[precision] = pack(self.scene, precision=precision)
+            tracing.render_pixels(self._geometry[precision], self.pixels[:0], 0, 0)
+        return self._geometry[precision]
 
     def scene_for(self, setting: Setting):
         return self.scene.with_settings(**setting.changes())
 
     def packed_for(self, setting: Setting):
-        settings_only = pack(dataclasses.replace(self.scene_for(setting), objects=()))
-        return self.geometry._replace(fp=settings_only.fp, ip=settings_only.ip)
+        settings_only = pack(dataclasses.replace(self.scene_for(setting), objects=()), precision=setting.precision)
+        return self.geometry(setting.precision)._replace(fp=settings_only.fp, ip=settings_only.ip)
 
     def render(self, setting: Setting) -> tuple[np.ndarray, int, float]:
         packed = self.packed_for(setting)
@@ -71,9 +82,10 @@ class SceneTracer:
 
 
 def sweep_settings(base_depth: int, spps=(1, 4, 16, 64), depths=range(11),
-                   thresholds=(0.0, 1e-3, 1e-2, 1e-1), cross=True) -> list[tuple[str, Setting]]:
+                   thresholds=(0.0, 1e-3, 1e-2, 1e-1), cross=True, single=True) -> list[tuple[str, Setting]]:
     """(group, setting) pairs: samples at the scene's own depth, depth at 1 sample, the
-    threshold at the deepest depth (where it has rays to cut), and a small cross of the three."""
+    threshold at the deepest depth (where it has rays to cut), and a small cross of the three;
+    with ``single``, :func:`single_settings` traced by the float32 kernel as well."""
     out = []
     for spp in spps:
         for sampler in (("grid",) if spp == 1 else ("grid", "jitter")):
@@ -85,12 +97,23 @@ def sweep_settings(base_depth: int, spps=(1, 4, 16, 64), depths=range(11),
             for d in sorted({1, 2, 3, base_depth}):
                 for c in (0.0, 1e-2):
                     out.append(("cross", Setting(spp=spp, max_depth=d, min_contribution=c)))
+    if single:
+        out += [("precision", dataclasses.replace(s, precision="float32"))
+                for s in single_settings(base_depth, spps, depths, thresholds)]
     seen, unique = set(), []
     for group, s in out:
         if s not in seen:
             seen.add(s)
             unique.append((group, s))
     return unique
+
+
+def single_settings(base_depth: int, spps, depths, thresholds) -> list[Setting]:
+    """The float64 settings also traced in float32: one sample, the most grid samples, and
+    the deepest tree with the largest threshold but one (the viewer's kind of setting)."""
+    cut = sorted(thresholds)[-2] if len(thresholds) > 1 else thresholds[0]
+    return [Setting(max_depth=base_depth), Setting(spp=max(spps), max_depth=base_depth),
+            Setting(max_depth=max(depths), min_contribution=cut)]
 
 
 def reference_depth(tracer: SceneTracer, start: int = 16, tolerance: float = STEP / 4, cap: int = 256):

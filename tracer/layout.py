@@ -45,6 +45,13 @@ INT_FIELDS = 7
 #: leaves a margin of ~1e5 ulps (enough under transforms of condition number
 #: ~1e3) while moving secondary rays by an invisible 1e-11 of the scene's size.
 OFFSET_SCALE = 1e-11
+#: The same rule for the float32 kernel (tracer.float32), whose hit points are good to a
+#: few units of its roundoff u = 6e-8: a mesh floor showed acne below 1e-6 (17 u) and none
+#: from there on; 1e-5 leaves ten times that. It moves secondary rays by 1e-5 of the
+#: scene's size, which the float32 image shows at contact shadows (docs/speed.md).
+OFFSET_SCALE_SINGLE = 1e-5
+#: The precisions the image kernel is built in; float64 is the model's.
+PRECISIONS = ("float64", "float32")
 
 # Ray kinds (also the columns of the ray counts).
 PRIMARY, REFLECTED, TRANSMITTED, SHADOW = range(4)

@@ -36,9 +36,15 @@ class Packed(NamedTuple):
     ip: np.ndarray       # (INT_FIELDS,)
 
 
-def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
+def pack(scene: Scene, offset_scale: float | None = None, precision: str = "float64") -> Packed:
     """Flatten ``scene``; ``offset_scale`` = 0 switches the self-intersection offset off
-    (only for tests that show acne appears without it)."""
+    (only for tests that show acne appears without it); by default it is the one of the
+    ``precision`` (:data:`tracer.layout.PRECISIONS`). With ``"float32"`` every float table
+    is float32, for the float32 kernel (:mod:`tracer.float32`)."""
+    if precision not in L.PRECISIONS:
+        raise ValueError(f"precision must be one of {', '.join(L.PRECISIONS)}, got {precision!r}")
+    if offset_scale is None:
+        offset_scale = L.OFFSET_SCALE if precision == "float64" else L.OFFSET_SCALE_SINGLE
     n = len(scene.objects)
     obj_i = np.zeros((n, L.OBJ_INT_FIELDS), np.int64)
     obj_f = np.zeros((n, L.OBJ_FLOAT_FIELDS))
@@ -73,7 +79,7 @@ def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
     from tracer.shapes import bvh  # noqa: PLC0415 -- numba comes with the shapes' kernel code, not with import tracer
 
     lights = np.array([[*l.position, *l.intensity] for l in scene.lights], dtype=np.float64).reshape(-1, L.LIGHT_FIELDS)
-    return Packed(
+    packed = Packed(
         obj_i=obj_i, obj_f=obj_f, obj_inv=obj_inv, obj_fwd=obj_fwd, obj_nrm=obj_nrm,
         tris=_joined(tables["triangles"], (0, 3, 3), np.float64),
         tri_face=_joined(tables["faces"], (0,), np.int32),      # Python reads it (face_of), not the kernel
@@ -83,6 +89,15 @@ def pack(scene: Scene, offset_scale: float = L.OFFSET_SCALE) -> Packed:
         mat=mat, lights=lights,
         fp=_float_settings(scene, offset_scale), ip=_int_settings(scene),
     )
+    if precision == "float32":
+        packed = Packed(*(np.ascontiguousarray(a, np.float32) if a.dtype == np.float64 else a for a in packed))
+    return packed
+
+
+def precision_of(packed: Packed) -> str:
+    """The precision ``packed`` was made for (its float tables' type)."""
+    return "float32" if packed.fp.dtype == np.float32 else "float64"
+
 def face_of(packed: Packed, obj: int, part: int) -> int | None:
     """Which face of object ``obj`` the hit ``part`` is, for objects made of triangles."""
     if packed.obj_i[obj, L.O_TRI_COUNT] == 0:

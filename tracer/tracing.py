@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tracer import layout as L
-from tracer.pack import Packed, pack
+from tracer.pack import Packed, pack, precision_of
 from tracer.scene import Scene
 
 #: Rows of ray tree kept per pixel before recording stops (and says so).
@@ -62,17 +62,20 @@ class RenderResult:
                 "rays_per_second": round(self.rays_per_second, 1)}
 
 
-_kernel = None
+_kernels: dict = {}
 _compiled: set[str] = set()
 
 
-def kernel():
-    """The compiled kernel module (imports numba on first use)."""
-    global _kernel
-    if _kernel is None:
-        from tracer.kernel import trace  # noqa: PLC0415 -- numba only when tracing
-        _kernel = trace
-    return _kernel
+def kernel(precision: str = "float64"):
+    """The compiled kernel module (imports numba on first use): the model's float64
+    one, or its float32 build (:mod:`tracer.float32`, images only)."""
+    if precision not in _kernels:
+        if precision == "float64":
+            from tracer.kernel import trace  # noqa: PLC0415 -- numba only when tracing
+        else:
+            from tracer.float32.kernel import trace  # noqa: PLC0415
+        _kernels[precision] = trace
+    return _kernels[precision]
 
 
 def _announce_compile(what: str, run, stream=None):
@@ -113,17 +116,19 @@ def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int) -> tuple
     """Sums of samples s0..s1−1 for each (i, j) row of ``pixels``; and rays by kind.
 
     The building block of whole images and of progressive passes (any pixel set,
-    any sample range). Releases the GIL while it runs.
+    any sample range), in the precision ``packed`` was made for. Releases the GIL while it runs.
     """
-    k = kernel()
+    precision = precision_of(packed)
+    k = kernel(precision)
     pixels = np.ascontiguousarray(pixels, dtype=np.int64).reshape(-1, 2)
     out = np.zeros((len(pixels), 3))
     max_depth = int(packed.ip[L.IP_MAX_DEPTH])
     chunks = chunk_count(max_depth)
     stacks = k.stack_for(max_depth, chunks)
     counts = np.zeros((chunks, 7), np.int64)  # rays by kind (4), then the unused recording counters
-    if "image" not in _compiled:
-        _announce_compile("image", lambda: k.render_pixels(packed, pixels[:0], 0, 0, out[:0], stacks, counts))
+    what = "image" if precision == "float64" else f"{precision} image"
+    if what not in _compiled:
+        _announce_compile(what, lambda: k.render_pixels(packed, pixels[:0], 0, 0, out[:0], stacks, counts))
     k.render_pixels(packed, pixels, s0, s1, out, stacks, counts)
     return out, counts[:, :4].sum(axis=0)
 
@@ -135,15 +140,18 @@ def all_pixels(width: int, height: int) -> np.ndarray:
     return pixels
 
 
-def render(scene: Scene, progress=None, offset_scale: float = L.OFFSET_SCALE) -> RenderResult:
+def render(scene: Scene, progress=None, offset_scale: float | None = None,
+           precision: str = "float64") -> RenderResult:
     """Trace the whole image: I for every pixel, averaged over its samples (slides 11–31).
 
     ``progress(done, total)`` is called after each band of rows, if given.
     Returns linear float64 values, shape (height, width, 3), never clamped.
+    ``precision="float32"`` traces with the float32 build of the kernel (faster, less
+    exact: docs/speed.md); the default is the model's float64.
     """
     width, height = scene.image.width, scene.image.height
     spp = scene.render.samples_per_pixel
-    packed = pack(scene, offset_scale)
+    packed = pack(scene, offset_scale, precision)
     render_pixels(packed, np.zeros((0, 2), np.int64), 0, 0)  # compile (or load) before the clock starts
     sums = np.zeros((height, width, 3))
     counts = RayCounts()

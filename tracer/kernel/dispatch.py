@@ -14,7 +14,7 @@ A shape is handed its row and the tables its ``TABLES`` names (a triangle its ro
 of the triangle table, a mesh those and its hierarchy's nodes), nothing else.
 """
 
-from tracer.kernel.vec import affine, dot, inline, linear, unit
+from tracer.kernel.vec import INF, affine, dot, inline, linear, unit
 from tracer.layout import O_BVH_COUNT, O_BVH_START, O_KIND, O_TRANSFORMED, O_TRI_COUNT, O_TRI_START
 from tracer.shapes import SHAPES, module
 
@@ -67,7 +67,7 @@ def _generate() -> str:
 
 
 SOURCE = _generate()
-_namespace = {"INF": float("inf"), "O_TRI_START": O_TRI_START, "O_TRI_COUNT": O_TRI_COUNT,
+_namespace = {"INF": INF, "O_TRI_START": O_TRI_START, "O_TRI_COUNT": O_TRI_COUNT,
               "O_BVH_START": O_BVH_START, "O_BVH_COUNT": O_BVH_COUNT, **_MODULES}
 exec(compile(SOURCE, __file__, "exec"), _namespace)  # noqa: S102 -- our own generated source, shown in SOURCE
 _hit, _crossings, _occludes, _surface, _shading_normal, _leaves_for_good = (

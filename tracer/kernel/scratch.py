@@ -1,16 +1,19 @@
 """Room in the compiled function's own stack frame, for a kernel that allocates nothing
 (see vec.OPTIONS): a bounding volume hierarchy walk keeps the nodes still to visit in it.
 
-``stack = stack_slots(STACK)`` reserves STACK int64 slots (``float_slots``: float64 ones)
+``stack = stack_slots(STACK)`` reserves STACK int64 slots (``float_slots``: ones of the kernel's REAL)
 with LLVM's ``alloca`` in the entry block of the function being compiled (once per call,
 not once per loop turn); ``put(stack, k, value)`` and ``get(stack, k)`` write and read
 slot k. The memory lives until that function returns, starts undefined, and is not
 bounds-checked: callers keep k below the count they asked for.
 """
 
+import numba
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
+
+from tracer.kernel.vec import REAL
 
 
 def stack_slots(count):
@@ -46,7 +49,7 @@ def _alloca_of(dtype):
     return alloca
 
 
-_alloca_int, _alloca_float = _alloca_of(types.int64), _alloca_of(types.float64)
+_alloca_int, _alloca_float = _alloca_of(types.int64), _alloca_of(numba.from_dtype(REAL))
 
 
 @intrinsic

@@ -79,7 +79,7 @@ def phong_power(x, n):
     repeated squaring, several times faster than pow() and as accurate."""
     if x == 0.0:
         return 1.0 if n == 0.0 else 0.0
-    if n != math.floor(n) or n > 4096.0:
+    if n != float(math.floor(n)) or n > 4096.0:
         return x ** n
     result, base, power = 1.0, x, int(n)
     while power > 0:
@@ -110,7 +110,7 @@ def shadow_transmittance(packed, o, d, t_light, early_exit, skip):
             continue
         count, first = crossings(packed, obj, o, d, t_light)
         if count > 0:
-            s *= packed.mat[obj, M_KT] ** count
+            s *= packed.mat[obj, M_KT] ** float(count)
             if first < t_block:
                 blocker, t_block = obj, first
             if s == 0.0 and early_exit:

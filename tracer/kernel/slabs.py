@@ -20,11 +20,12 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic, overload
 
+from tracer.kernel.vec import REAL, UNIT_ROUNDOFF
 from tracer.shapes.bvh import WIDTH
 
 #: Slack on a box's far side: the slab test's rounding must never cut off a triangle
 #: the ray meets at its edge (pbrt-v4 §6.8: 1 + 2γ₃).
-BOX_SLACK = 1.0 + 6.7e-16
+BOX_SLACK = REAL(1.0 + 6 * UNIT_ROUNDOFF)
 
 
 def entries(box, o, inv, near, far, t_max):
@@ -42,12 +43,14 @@ def entries(box, o, inv, near, far, t_max):
 
 @intrinsic
 def _entries_at_once(typingctx, box, o, inv, near, far, t_max):
-    result = types.UniTuple(types.float64, WIDTH)
+    real = types.float32 if o.dtype == types.float32 else types.float64    # the kernel's REAL
+    result = types.UniTuple(real, WIDTH)
 
     def codegen(context, builder, signature, args):
         box_v, o_v, inv_v, near_v, far_v, t_max_v = args
         data = context.make_array(signature.args[0])(context, builder, box_v).data
-        vec, f32xw = ir.VectorType(ir.DoubleType(), WIDTH), ir.VectorType(ir.FloatType(), WIDTH)
+        single = real == types.float32
+        vec, f32xw = ir.VectorType(ir.FloatType() if single else ir.DoubleType(), WIDTH), ir.VectorType(ir.FloatType(), WIDTH)
 
         def splat(x):
             v = ir.Constant(vec, ir.Undefined)
@@ -57,7 +60,8 @@ def _entries_at_once(typingctx, box, o, inv, near, far, t_max):
 
         def planes(column):            # the children's float32 planes at ``column``, widened exactly
             ptr = builder.bitcast(builder.gep(data, [column]), f32xw.as_pointer())
-            return builder.fpext(builder.load(ptr, align=4), vec)
+            planes = builder.load(ptr, align=4)
+            return planes if single else builder.fpext(planes, vec)
 
         def vmax(a, b):
             return builder.select(builder.fcmp_ordered(">", a, b), a, b)
@@ -72,7 +76,7 @@ def _entries_at_once(typingctx, box, o, inv, near, far, t_max):
 
         t0 = vmax(vmax(slab(near_v, 0), slab(near_v, 1)), vmax(slab(near_v, 2), ir.Constant(vec, [0.0] * WIDTH)))
         t1 = vmin(vmin(slab(far_v, 0), slab(far_v, 1)), vmin(slab(far_v, 2), splat(t_max_v)))
-        t1 = builder.fmul(t1, ir.Constant(vec, [BOX_SLACK] * WIDTH))
+        t1 = builder.fmul(t1, ir.Constant(vec, [float(BOX_SLACK)] * WIDTH))
         e = builder.select(builder.fcmp_ordered("<=", t0, t1), t0, ir.Constant(vec, [math.inf] * WIDTH))
         values = [builder.extract_element(e, ir.Constant(ir.IntType(32), k)) for k in range(WIDTH)]
         return context.make_tuple(builder, result, values)

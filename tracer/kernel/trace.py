@@ -18,7 +18,7 @@ from numba import njit, prange
 
 from tracer.kernel.shade import local_light, offset_size, reflect, refract, spawn
 from tracer.kernel.dispatch import cannot_rehit, first_hit, shading_normal, surface
-from tracer.kernel.vec import inline, OPTIONS, dot, jit, madd, mul, put3, row3, unit
+from tracer.kernel.vec import REAL, inline, OPTIONS, dot, jit, madd, mul, put3, row3, unit
 from tracer.layout import (
     FP_AMBIENT, FP_BACKGROUND, FP_DU, FP_DV, FP_EYE_VCS, FP_EYE_WORLD, FP_MIN_CONTRIBUTION, FP_N, FP_U,
     FP_V, FP_WL, FP_WT, IP_GRID_K, IP_JITTER, IP_MAX_DEPTH, IP_SEED, M_IOR, M_KA, M_KR, M_KT,
@@ -38,7 +38,7 @@ def stack_for(max_depth: int, chunks: int = 0) -> np.ndarray:
     """The ray stack of one pixel's tree (or of each of ``chunks`` parallel chunks):
     depth first, it never holds more than max_depth + 2 rays."""
     shape = (2 * max_depth + 4, _STACK_FIELDS)
-    return np.empty((chunks, *shape) if chunks else shape)
+    return np.empty((chunks, *shape) if chunks else shape, REAL)
 
 
 @inline
@@ -186,8 +186,8 @@ def primary_ray(packed, i, j, m):
     centre (grid) or a random point (jitter) of sub-cell m of the k×k grid over
     [u_i ± Δu/2] × [v_j ± Δv/2]. dir = ((u, v, 0) − e)M, normalised (slides 11–12, 31)."""
     fp = packed.fp
-    u = fp[FP_WL] + i * fp[FP_DU]
-    v = fp[FP_WT] - j * fp[FP_DV]
+    u = fp[FP_WL] + float(i) * fp[FP_DU]
+    v = fp[FP_WT] - float(j) * fp[FP_DV]
     grid = packed.ip[IP_GRID_K]
     if grid > 1:
         a, b = m % grid, m // grid
@@ -195,8 +195,8 @@ def primary_ray(packed, i, j, m):
         if packed.ip[IP_JITTER]:
             su = _uniform(packed.ip[IP_SEED], i, j, m, 0)
             sv = _uniform(packed.ip[IP_SEED], i, j, m, 1)
-        u += ((a + su) / grid - 0.5) * fp[FP_DU]
-        v -= ((b + sv) / grid - 0.5) * fp[FP_DV]
+        u += ((float(a) + su) / float(grid) - 0.5) * fp[FP_DU]
+        v -= ((float(b) + sv) / float(grid) - 0.5) * fp[FP_DV]
     eu, ev, en = row3(fp, FP_EYE_VCS)
     # ((u, v, 0) − e) M: the rows u, v, n of M weighted by the VCS components
     d = madd(madd(mul(row3(fp, FP_U), u - eu), row3(fp, FP_V), v - ev), row3(fp, FP_N), -en)

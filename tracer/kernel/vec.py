@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -23,7 +24,12 @@ def _compiled_without_refcounts():
 
 
 OPTIONS = _compiled_without_refcounts()
-INF = math.inf
+#: The kernel's float type. tracer.float32 builds the same kernel with np.float32
+#: (it rewrites this line), so everything derived from REAL follows it.
+REAL = np.float64
+INF = REAL(math.inf)
+#: Half the distance from 1 to the next float: a rounded operation is off by at most u·|x|.
+UNIT_ROUNDOFF = float(np.finfo(REAL).eps) / 2
 jit = njit(**OPTIONS)
 #: For the helpers that take the scene tuple P: numba passes each of its arrays
 #: as separate scalars, so a call that is not inlined moves ~90 arguments.

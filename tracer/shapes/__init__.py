@@ -31,7 +31,7 @@ SHAPES = ("sphere", "plane", "box", "triangle", "mesh", "cylinder")
 
 def module(name: str) -> ModuleType:
     """The module of shape ``name`` (one of :data:`SHAPES`)."""
-    return importlib.import_module(f"tracer.shapes.{name}")
+    return importlib.import_module(f"{__name__}.{name}")
 
 
 def of(shape) -> ModuleType:

@@ -17,7 +17,7 @@ import numpy as np
 from tracer.kernel import slabs
 from tracer.kernel.scratch import float_slots, get, put, stack_slots
 from tracer.kernel.slabs import BOX_SLACK
-from tracer.kernel.vec import INF, inline, jit, madd, mul
+from tracer.kernel.vec import INF, REAL, inline, jit, madd, mul
 from tracer.limits import DOCS, MAX_MAGNITUDE, MAX_MESH_BYTES, e, file_problem
 from tracer.shapes import bvh
 from tracer.shapes.triangle import corners, doubled_areas, point_and_normal, shear, sheared, triangles_preview, watertight
@@ -158,7 +158,7 @@ def to_table(shape: Mesh) -> dict:
 STACK = bvh.STACK
 #: Stands in for 1/0 on an axis the ray does not move along: 0·(1/0) would be NaN, while
 #: 0·HUGE is 0 and anything else ·HUGE is beyond any box, so the slab test needs no branch.
-HUGE = 1e300
+HUGE = REAL(1e300) if REAL is np.float64 else REAL(1e30)
 
 
 @inline
