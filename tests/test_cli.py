@@ -170,3 +170,13 @@ def test_an_unknown_command_names_every_command_and_the_nearest():
     assert run.returncode == 2 and "Traceback" not in run.stderr
     assert run.stderr.strip() == ("raytree: unknown command 'rendr' (did you mean 'render'?); commands: view, "
                                   "snapshot, render, inspect, lesson, bench (see raytree --help)")
+
+
+def test_render_in_float32_writes_the_float32_kernels_image(tmp_path, whitted):
+    run = raytree("render", "-o", tmp_path / "w.npy", *SMALL, "--precision", "float32", "--stats")
+    assert run.returncode == 0, run.stderr
+    expected = tracer.render(whitted.with_settings(width=40, height=30), precision="float32").image
+    np.testing.assert_array_equal(np.load(tmp_path / "w.npy"), expected)
+    assert json.loads(run.stderr.strip().splitlines()[-1])["precision"] == "float32"
+    refused = raytree("render", "-o", tmp_path / "w.npy", "--precision", "half")
+    assert refused.returncode == 2 and "invalid choice: 'half'" in refused.stderr

@@ -52,6 +52,9 @@ def add_commands(sub) -> None:
     r.add_argument("-o", "--output", required=True, help="OUT.png or OUT.npy")
     r.add_argument("--stats", action="store_true",
                    help="print rays by kind, seconds and rays/s as one JSON line on stderr")
+    r.add_argument("--precision", choices=("float64", "float32"), default="float64",
+                   help="the kernel's float type: float64, the model's (default), or its float32 build, "
+                        "to see what single precision does to a scene (docs/speed.md)")
     _add_overrides(r)
 
     i = sub.add_parser("inspect", help="trace one pixel and print its ray tree",
@@ -116,13 +119,13 @@ def cmd_render(args) -> int:
     output = check_output(args.output)          # before the render, not after it
     scene, warnings = _scene(args)
     _warn(warnings)
-    result = render(scene, progress=_progress())
+    result = render(scene, progress=_progress(), precision=args.precision)
     _check_finite(scene, np.isfinite(result.image).all())
     write_image(output, result.image, scene.render.gamma)
     if args.stats:
         print(json.dumps({**result.stats(), "width": scene.image.width, "height": scene.image.height,
                           "samples_per_pixel": scene.render.samples_per_pixel,
-                          "max_depth": scene.render.max_depth}), file=sys.stderr)
+                          "max_depth": scene.render.max_depth, "precision": args.precision}), file=sys.stderr)
     return 0
 
 

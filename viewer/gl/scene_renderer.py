@@ -94,7 +94,7 @@ void main() {
     vec2 sa = (a.xy / a.w * 0.5 + 0.5) * viewport_size, sb = (b.xy / b.w * 0.5 + 0.5) * viewport_size;
     float len = length(sb - sa);
     vec2 dir = len > 1e-4 ? (sb - sa) / len : vec2(1.0, 0.0), nrm = vec2(-dir.y, dir.x);
-    float reach = v_half + 1.0;                      // half width + 1 px of antialiasing
+    float reach = v_half + 0.5;                      // where the fragment shader's coverage reaches 0
     bool at_end = in_corner.x > 0.5;
     vec4 p = at_end ? b : a;
     vec2 s = (at_end ? sb + dir * reach : sa - dir * reach) + nrm * in_corner.y * reach;
