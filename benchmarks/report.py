@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from benchmarks import plots
+from benchmarks.peers import WAKE_SECONDS
 
 
 def _s(seconds: float) -> str:
@@ -64,7 +65,9 @@ def headline_section(r: dict) -> list[str]:
             ["numpy wavefront peer", _t(p), f"{h['peer_rays'] / p.median / 1e6:.2f}", "1×", _s(h["warm"]["peer"])]]
     return ["## Headline", "",
             f"Whitted scene, {w}×{ht}, 1 sample, max_depth 5, float64, {h['rays']:,} rays per image; "
-            f"{len(k.runs)} alternating runs each after one warm-up; whole `render` calls (the kernel's "
+            f"{len(k.runs)} alternating runs each after one warm-up, the kernel's threads kept busy "
+            f"{WAKE_SECONDS * 1e3:.0f} ms on a small image before each of its runs (on a virtual machine an idle "
+            "core can come back late); whole `render` calls (the kernel's "
             f"tracing alone: {_s(h['trace_only'].median)}). Load: {r['headline_load'].summary()}.", "",
             *_table(["implementation", "median (min–max)", "Mrays/s", "speed-up", "warm-up"], rows), "",
             f"Images agree to {h['max_abs_diff']:.1e} (largest difference); rays per image "
