@@ -203,9 +203,14 @@ def primary_ray(packed, i, j, m):
     return row3(fp, FP_EYE_WORLD), unit(d)
 
 
-@jit
+@inline
 def trace_pixel(packed, i, j, s0, s1, stack, nodes, shadows, rc, record, counts):
-    """Σ over samples s0..s1−1 of pixel (i, j) of I(primary ray); the caller divides."""
+    """Σ over samples s0..s1−1 of pixel (i, j) of I(primary ray); the caller divides.
+
+    Inlined in the image kernel: a compiled call that passes the scene tuple moves ~170
+    arguments, ~70 ns, once per pixel here and once more into trace_ray; the one into
+    trace_ray is kept (inlining it too saved another 10% of a Whitted image, but doubled
+    the first compile, 27 to 52 s)."""
     r, g, b = 0.0, 0.0, 0.0
     for m in range(s0, s1):
         o, d = primary_ray(packed, i, j, m)
