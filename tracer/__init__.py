@@ -2,6 +2,7 @@
 
     scene = tracer.load_scene("assets/scenes/whitted.toml")   # or load_scene() for the default
     image = tracer.render(scene).image      # (height, width, 3) linear float64
+    single = tracer.render(scene, precision="float32").image   # the float32 build (tracer.float32)
     tree  = tracer.trace_pixel(scene, i, j) # the ray tree of pixel (i, j)
 
 ``tracer.reference`` is the same tracer as plain Python, written as the slides read

@@ -128,7 +128,8 @@ def _sources() -> dict[str, str]:
             if relative == "kernel/__init__.py":     # it only sets numba's cache folder, once, above
                 out[relative] = '"""The compiled kernel in float32 (see tracer.float32)."""\n'
             else:
-                out[relative] = single_source(path.read_text())
+                out[relative] = (f"# Made by tracer.float32 from tracer/{relative}: edit that file, not this one.\n"
+                                 + single_source(path.read_text()))
     return out
 
 
