@@ -85,3 +85,12 @@ def test_the_float32_source_is_the_kernel_rewritten_and_written_once(tmp_path):
     stamp = (tmp_path / "a" / "b.py").stat().st_mtime_ns
     single._write(tmp_path, {"a/b.py": "x = 1\n"})
     assert (tmp_path / "a" / "b.py").stat().st_mtime_ns == stamp
+
+
+def test_the_far_away_example_is_whitted_in_float64_and_falls_apart_in_float32():
+    folder = tracer.loader.ASSETS / "scenes"
+    whitted = tracer.load_scene(folder / "whitted.toml").with_settings(width=80, height=60)
+    far = tracer.load_scene(folder / "far-away.toml").with_settings(width=80, height=60)
+    reference = tracer.render(whitted).image
+    assert image_error(tracer.render(far).image, reference)["max_abs"] < 1e-3
+    assert image_error(tracer.render(far, precision="float32").image, reference)["share_off"] > 0.2

@@ -222,3 +222,14 @@ def test_the_controls_plot_how_much_each_pass_changed_the_image():
         assert counts[spp] > 100, f"no one-level line at spp {spp}"
     marker = np.array([0x4C, 0x72, 0xB0])          # implot's first colour (light), the changes' line
     assert colour_count(shot.rgb, controls, marker, 40) > 50
+
+
+def test_number_fields_drop_decimals_for_large_coordinates_so_they_fit():
+    from viewer.panels import number_format
+
+    assert number_format((0.0, 1.0, 3.0)) == "%.3f" and number_format((-9999.9, 0.0, 1.0)) == "%.3f"
+    assert number_format((99999.0, 100000.0, 100002.0)) == "%.1f"
+    assert number_format((1e15, 0.0, 0.0)) == "%.4g" and number_format(()) == "%.3f"
+    far = tracer.load_scene(tracer.loader.ASSETS / "scenes" / "far-away.toml")
+    for v in far.camera.vrp:      # "100002.0": 8 characters, as "9999.000" (which fits)
+        assert len(number_format(far.camera.vrp) % v) <= len("-9999.000")

@@ -92,7 +92,8 @@ def _fields(state) -> None:
         _rendering(state)
     if state.scene.lights and imgui.collapsing_header("Lights"):
         for k, light in enumerate(state.scene.lights):
-            changed, p = imgui.drag_float3(f"L{k} position", list(light.position), 0.05)
+            changed, p = imgui.drag_float3(f"L{k} position", list(light.position), 0.05, 0.0, 0.0,
+                                           number_format(light.position))
             if changed:
                 state.set_light(k, f"L{k} position", position=typed(light.position, p))
             changed, c = imgui.color_edit3(f"L{k} intensity", list(light.intensity))
@@ -116,7 +117,7 @@ def _camera(state) -> None:
     if changed:
         state.set_angles(decimal(phi), decimal(theta), "phi, theta")
     _camera_field(state, "up", "up", cam.up)
-    changed, window = imgui.input_float4("window wl wr wb wt", imgui.ImVec4(*cam.window), "%.3f",
+    changed, window = imgui.input_float4("window wl wr wb wt", imgui.ImVec4(*cam.window), number_format(cam.window),
                                          imgui.InputTextFlags_.enter_returns_true)
     if changed:
         state.set_camera(window=typed(cam.window, (window.x, window.y, window.z, window.w)))
@@ -124,11 +125,18 @@ def _camera(state) -> None:
     imgui.text_disabled("derived: u = n x v, M rows u, v, n")
     for name, row in zip("uvn", cam.M):
         imgui.text(f"  {name} = {rgb(row, 3)}")
-    imgui.text(f"  eye (WCS) = e M + r = {rgb(cam.eye_world, 3)}")
+    imgui.text(f"  eye (WCS) = e M + r = {rgb(cam.eye_world, 1 if max(map(abs, cam.eye_world)) >= 1e4 else 3)}")
+
+
+def number_format(values) -> str:
+    """Three decimals, fewer for large numbers, so that a field still shows them whole (a
+    scene 100,000 units out showed "100000.00" cut off)."""
+    biggest = max((abs(float(v)) for v in values), default=0.0)
+    return "%.3f" if biggest < 1e4 else "%.1f" if biggest < 1e6 else "%.4g"
 
 
 def _camera_field(state, label: str, key: str, value) -> None:
-    changed, x = imgui.input_float3(label, list(value), "%.3f", imgui.InputTextFlags_.enter_returns_true)
+    changed, x = imgui.input_float3(label, list(value), number_format(value), imgui.InputTextFlags_.enter_returns_true)
     if changed:
         state.set_camera(**{key: typed(value, x)})
 
