@@ -188,6 +188,10 @@ def scaling_section(r: dict, out: Path) -> list[str]:
 
 def precision_section(r: dict) -> list[str]:
     p, cfg = r["precision"], r["config"]
+    if p is None:
+        return ["## Precision: float32 against float64", "",
+                "Not measured in this run (`--quick`: the float32 build's first compile alone takes about 30 s); "
+                "`raytree bench` measures it.", ""]
     h = p["headline"]
     t64, t32 = h["times"]["float64"], h["times"]["float32"]
     w, ht = cfg.headline

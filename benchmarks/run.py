@@ -41,6 +41,8 @@ class Config:
     cast: tuple = (640, 480)
     external_peers: bool = True
     compile_cold: bool = True
+    #: The float32 build measured beside float64 (its first compile alone is ~30 s: not in --quick).
+    single: bool = True
     scaling_width: int = 320
     scaling_height: int = 240
     scaling_widths: tuple = (64, 128, 256, 512, 1024)
@@ -60,7 +62,7 @@ def _scenes(size: tuple, knot_size: tuple) -> tuple:
 
 FULL = Config("full", scenes=_scenes((160, 120), (160, 120)))
 QUICK = Config("quick", scenes=_scenes((96, 72), (64, 48)), reference_spp=64, spps=(1, 4, 16), cross=False,
-               repeats=3, headline=(256, 192), cast=(320, 240), compile_cold=False, scaling_width=128,
+               repeats=3, headline=(256, 192), cast=(320, 240), compile_cold=False, single=False, scaling_width=128,
                scaling_height=96, scaling_widths=(64, 128, 256), scaling_spheres=(1, 10, 100),
                scaling_triangles=(1_000, 10_000, 100_000), scaling_lights=(1, 4, 16))
 
@@ -84,7 +86,8 @@ def speed_against_error(config: Config, log) -> list[dict]:
         with LoadMeter() as meter:
             tr = sweep.SceneTracer(scene, width, height)
             ref = sweep.reference(tr, config.reference_spp)
-            settings = sweep.sweep_settings(base_depth, config.spps, config.depths, config.thresholds, config.cross)
+            settings = sweep.sweep_settings(base_depth, config.spps, config.depths, config.thresholds, config.cross,
+                                            config.single)
             rows, maps = sweep.run_sweep(tr, settings, ref, config.repeats, map_settings(base_depth, config))
         rate = max(r["mrays_per_s"] for r in rows) * 1e6
         for r in rows:
@@ -122,11 +125,13 @@ def run(config: Config, out: Path, log=print) -> dict:
         log(f"  kernel {head['rays'] / head['kernel'].median / 1e6:.1f} Mrays/s, {head['ratio']:.1f}x the numpy peer")
         log("speed against error")
         sweeps = speed_against_error(config, log)
-        log("precision: float32 against float64")
         with LoadMeter() as precision_meter:
-            single = {"headline": precision.headline(headline_scene, config.repeats),
-                      "hard_cases": precision.run_hard_cases()}
-        log(f"  float32 {single['headline']['speedup']:.2f}x as fast as float64 on the headline image")
+            single = None
+            if config.single:
+                log("precision: float32 against float64")
+                single = {"headline": precision.headline(headline_scene, config.repeats),
+                          "hard_cases": precision.run_hard_cases()}
+                log(f"  float32 {single['headline']['speedup']:.2f}x as fast as float64 on the headline image")
         log("ray casting against the peers")
         with LoadMeter() as cast_meter:
             casts = cast_cases(config)

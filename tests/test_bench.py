@@ -159,7 +159,7 @@ def test_generated_torus_has_the_asked_triangles_and_closes():
 TINY = dataclasses.replace(
     run.QUICK, name="tiny", scenes=(("mirrors", MIRRORS, 16, 12), ("whitted (default)", run.SCENES / "whitted.toml", 16, 12)),
     reference_spp=4, spps=(1, 4), depths=(0, 1, 2), thresholds=(0.0, 0.1), repeats=1, headline=(16, 12),
-    cast=(16, 12), external_peers=False, compile_cold=False, scaling_width=16, scaling_height=12,
+    cast=(16, 12), external_peers=False, compile_cold=False, single=True, scaling_width=16, scaling_height=12,
     scaling_widths=(8, 16), scaling_spheres=(1, 4), scaling_triangles=(200, 800), scaling_lights=(1, 2))
 
 
@@ -168,7 +168,7 @@ def test_the_bench_runs_end_to_end_and_writes_its_report(tmp_path, capsys):
     report = (tmp_path / "report.md").read_text(encoding="utf-8")
     assert "{" not in report and "}" not in report          # every figure formatted in
     for heading in ("## Machine and load", "## Headline", "## Speed against error", "### What to use",
-                    "## Ray casting against Embree and Mitsuba 3", "## Scaling"):
+                    "## Precision: float32 against float64", "## Ray casting against Embree and Mitsuba 3", "## Scaling"):
         assert heading in report
     for name in ("error_vs_time.png", "error_maps_mirrors.png", "error_maps_whitted.png", "scaling.png"):
         assert f"({name})" in report
@@ -184,6 +184,22 @@ def test_the_bench_runs_end_to_end_and_writes_its_report(tmp_path, capsys):
         assert depth0["rmse"] > 0            # the truncated tree misses the mirrors' light
     printed = capsys.readouterr().out
     assert "## Headline" in printed and "What to use" in printed
+    cases = results["precision"]["hard_cases"]
+    assert len(cases) == 11 and all(x["case"] in report for x in cases)
+    far = next(x for x in cases if x["case"] == "moved 1e4")
+    assert far["share_off"] > 0.1 > next(x for x in cases if x["case"] == "ball on floor")["share_off"]
+    for s in results["sweeps"]:
+        assert {x["precision"] for x in s["rows"]} == {"float64", "float32"}
+    assert "float32 speed-up" in report and "float64 stays the default" in report
+
+
+def test_quick_leaves_the_float32_build_out_and_says_so():
+    from benchmarks import report
+
+    assert not run.QUICK.single and run.FULL.single
+    assert "Not measured in this run" in "\n".join(report.precision_section({"precision": None, "config": run.QUICK}))
+    settings = sweep.sweep_settings(3, (1, 4), (0, 1), (0.0, 0.1), single=False)
+    assert {s.precision for _, s in settings} == {"float64"}
 
 
 def test_raytree_bench_is_a_command_that_refuses_a_file_as_its_folder(tmp_path):
