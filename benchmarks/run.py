@@ -117,6 +117,8 @@ def run(config: Config, out: Path, log=print) -> dict:
         if compile_["cold"]:
             log(f"  compiling the kernel took {compile_['cold']['first_render_s']:.1f} s (fresh cache)")
         default = tracer.load_scene()
+        for kind in ("float64", "float32") if config.single else ("float64",):
+            tracer.render(default.with_settings(width=4, height=3), precision=kind)  # compiled (or loaded) first
         with LoadMeter() as head_meter:
             headline_scene = default.with_settings(width=config.headline[0], height=config.headline[1],
                                                    samples_per_pixel=1, max_depth=5)
