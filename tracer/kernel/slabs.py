@@ -11,7 +11,8 @@ the same numbers come from LLVM's <WIDTH x double> vectors, a few instructions p
 for all the children (numba does not vectorise the scalar tests by itself): the planes
 are widened from float32 exactly, and each subtraction, product, min and max is the IEEE
 one of the scalar code, so the entries are those of the plain function (no NaN occurs:
-1/d is finite, see tracer.shapes.mesh.HUGE).
+1/d is finite, see tracer.shapes.mesh.HUGE). In the float32 build (tracer.float32) the
+vectors are <WIDTH x float> and the planes are read as they are.
 """
 
 import math
