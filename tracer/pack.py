@@ -98,6 +98,7 @@ def precision_of(packed: Packed) -> str:
     """The precision ``packed`` was made for (its float tables' type)."""
     return "float32" if packed.fp.dtype == np.float32 else "float64"
 
+
 def face_of(packed: Packed, obj: int, part: int) -> int | None:
     """Which face of object ``obj`` the hit ``part`` is, for objects made of triangles."""
     if packed.obj_i[obj, L.O_TRI_COUNT] == 0:

@@ -146,8 +146,9 @@ def render(scene: Scene, progress=None, offset_scale: float | None = None,
 
     ``progress(done, total)`` is called after each band of rows, if given.
     Returns linear float64 values, shape (height, width, 3), never clamped.
-    ``precision="float32"`` traces with the float32 build of the kernel (faster, less
-    exact: docs/speed.md); the default is the model's float64.
+    ``precision="float32"`` traces with the float32 build of the kernel, to see what
+    single precision does (less exact, and no faster here: docs/speed.md); the default
+    is the model's float64.
     """
     width, height = scene.image.width, scene.image.height
     spp = scene.render.samples_per_pixel
