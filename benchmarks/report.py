@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from benchmarks import plots
 from benchmarks.peers import WAKE_SECONDS
 
@@ -236,8 +238,9 @@ def _precision_verdict(h: dict, cases: list[dict]) -> str:
     gain = (f"float32 bought {h['speedup']:.2f}× on the headline image" if h["speedup"] >= 1.05
             else f"float32 bought no speed on the headline image ({h['speedup']:.2f}×: scalar float and double "
                  "arithmetic cost the same on this CPU, and the kernel is not vectorised over rays)")
+    spacing = float(np.spacing(np.float32(1e4)))
     return (f"{gain}, and its worst hard case, {worst['case']}, has {worst['share_off']:.0%} of pixels off by "
-            "more than 1/255 (float32 resolves a point 10,000 units out to about 0.001).")
+            f"more than 1/255 (float32 holds a coordinate near 10,000 to {spacing:.1g}).")
 
 
 def not_measured() -> list[str]:

@@ -53,15 +53,16 @@ class SceneTracer:
     def __init__(self, scene, width: int, height: int):
         self.scene = scene.with_settings(width=width, height=height)
         self.pixels = tracing.all_pixels(width, height)
-        self._geometry = {}
-        start = time.perf_counter()
+        self._geometry, self._pack_seconds = {}, {}
         self.geometry("float64")
-        self.pack_seconds = time.perf_counter() - start
+        self.pack_seconds = self._pack_seconds["float64"]    # the mesh's hierarchy built included
 
     def geometry(self, precision: str):
-        """The scene packed for ``precision``, once; its kernel compiled (or loaded) off the clock."""
+        """The scene packed for ``precision``, once (timed); its kernel compiled (or loaded) off the clock."""
         if precision not in self._geometry:
+            start = time.perf_counter()
             self._geometry[precision] = pack(self.scene, precision=precision)
+            self._pack_seconds[precision] = time.perf_counter() - start
             tracing.render_pixels(self._geometry[precision], self.pixels[:0], 0, 0)
         return self._geometry[precision]
 

@@ -59,19 +59,11 @@ class _Single(ast.NodeTransformer):
 
     def visit_FunctionDef(self, node: ast.FunctionDef) -> ast.AST:
         compiled = self.everything or any(_decorator_name(d) in _DECORATORS for d in node.decorator_list)
-        if not compiled and self.depth == 0:
-            return self._outside(node)
+        if not compiled and self.depth == 0:             # plain Python (a shape's parse, pack, preview): as it is
+            return node
         self.depth += 1
         node.body = [self.visit(statement) for statement in node.body]
         self.depth -= 1
-        return node
-
-    def _outside(self, node: ast.FunctionDef) -> ast.AST:
-        """Plain Python (a shape's parse, pack, preview): left as it is, but for the
-        calls of ``compile`` on generated kernel source, which is rewritten too."""
-        for call in ast.walk(node):
-            if isinstance(call, ast.Call) and getattr(call.func, "id", None) == "compile":
-                call.args[0] = _call("single_source", call.args[0], ast.Constant(True))
         return node
 
     def visit_Call(self, node: ast.Call) -> ast.AST:
