@@ -171,6 +171,26 @@ def test_case23_output_conversion_clips_and_rounds(tmp_path):
     np.testing.assert_array_equal(written, to_8bit(values))
 
 
+@pytest.mark.parametrize("gamma", [None, 2.2, 0.5])
+def test_case23_the_compiled_conversion_is_numpy_s_formula_value_for_value(gamma):
+    """to_8bit is one compiled loop; it must give what the documented numpy formula gives
+    for every value: the ends, NaN, ±inf, the smallest numbers, and each level's half-way
+    point (which rounds to even), in float64 and float32 images and strided views."""
+    rng = np.random.default_rng(23)
+    special = [np.nan, np.inf, -np.inf, -0.0, 0.0, 1.0, np.nextafter(1.0, 2.0), 5e-324, -5e-324, 1e300, -1e300]
+    values = np.concatenate([special, (np.arange(256) + 0.5) / 255, rng.uniform(-0.5, 1.5, 30_000)])
+    image = values[: len(values) // 3 * 3].reshape(-1, 1, 3)
+
+    def numpy_formula(x):
+        x = np.clip(np.nan_to_num(np.asarray(x, np.float64), nan=0.0, posinf=1.0, neginf=0.0), 0.0, 1.0)
+        return np.rint(255.0 * (x ** (1.0 / gamma) if gamma else x)).astype(np.uint8)
+
+    with np.errstate(over="ignore"):
+        single = image.astype(np.float32)
+    for x in (image, single, image[::2], image.reshape(1, -1, 3)[:, ::3]):
+        np.testing.assert_array_equal(to_8bit(x, gamma), numpy_formula(x))
+
+
 def test_case24_up_parallel_to_n_never_gives_nan():
     def naive_v(up, n):
         up, n = np.array(up, float), np.array(n, float) / np.linalg.norm(n)

@@ -144,6 +144,15 @@ def _matrix(m) -> np.ndarray:
     return np.asarray(m, dtype="f4").T              # column-major, as GLSL reads a mat4
 
 
+def image_texels(image) -> np.ndarray:
+    """The texels of ``image``: (H, W, 3) uint8 as it is (an RGB texture, no copy: the
+    viewer's progressive image), anything else as :func:`image_rgba8` makes it."""
+    image = np.asarray(image)
+    if image.dtype == np.uint8 and image.shape[2] == 3:
+        return np.ascontiguousarray(image)
+    return image_rgba8(image)
+
+
 def image_rgba8(image) -> np.ndarray:
     """(H, W, 3|4) uint8 or float in [0, 1] (NaN = not traced yet) → (H, W, 4) uint8."""
     image = np.asarray(image)
@@ -217,18 +226,18 @@ class SceneRenderer:
         Pixel (i, j)'s ray crosses the window at u_i = wl + iΔu, Δu = (wr − wl)/(W − 1)
         (slide 11), so texel centres are put on those points: the corner pixels show half.
         """
-        rgba = image_rgba8(image)
-        h, w = rgba.shape[:2]
-        if self.window is None or self.window["texture"].size != (w, h):
+        texels = image_texels(image)
+        (h, w), components = texels.shape[:2], texels.shape[2]
+        if self.window is None or (self.window["texture"].size, self.window["texture"].components) != ((w, h), components):
             self.clear_window_image()
-            texture = self.ctx.texture((w, h), 4, rgba.tobytes())   # numpy row 0 → t = 0
+            texture = self.ctx.texture((w, h), components, texels)   # numpy row 0 → t = 0
             texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
             texture.repeat_x = texture.repeat_y = False
             vbo = self.ctx.buffer(reserve=4 * 5 * 4)
             vao = self.ctx.vertex_array(self.image_prog, [(vbo, "3f 2f", "in_position", "in_uv")])
             self.window = {"texture": texture, "vbo": vbo, "vao": vao}
         else:
-            self.window["texture"].write(rgba.tobytes())
+            self.window["texture"].write(texels)
         (s0, s1), (t_top, t_bottom) = (0.5 / w, 1.0 - 0.5 / w), (0.5 / h, 1.0 - 0.5 / h)
         uv = np.array([[s0, t_bottom], [s1, t_bottom], [s1, t_top], [s0, t_top]])
         vertices = np.hstack([np.asarray(corners, np.float64).reshape(4, 3), uv])[[0, 1, 3, 2]]
