@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tracer import tracing
+from tracer.kernel.vec import jit
 from tracer.output import to_8bit
 from tracer.pack import pack
 from tracer.scene import Scene
@@ -216,6 +217,7 @@ class ProgressiveRenderer:
         self._image_generation = 0
         self._version = 0
         self._sizer = BatchSizer(target_seconds)
+        self._pixel_lists: dict[tuple[str, int, int], np.ndarray] = {}
         #: Called (from the worker thread, with no lock held) when a job's first image (the
         #: coarse one) and its last are out: a window loop asleep until its next frame wakes
         #: to show them at once.
@@ -355,16 +357,13 @@ class ProgressiveRenderer:
                 return
             job.passes, job.work_total, job.state = len(passes), width * height * spp, "running"
             job.running_since = time.perf_counter()
-        every = None                                # the "all" pixel list, made once for all sample passes
         shown = None                                # the image as the last pass left it, in 8-bit levels
         for index, p in enumerate(passes):
             with self._cond:
                 if self._stale(job):
                     return
                 job.pass_index, job.pass_name = index, p.name
-            if p.which == "all":
-                every = pass_pixels("all", width, height) if every is None else every
-            pixels = every if p.which == "all" else pass_pixels(p.which, width, height)
+            pixels = self._pass_pixels(p.which, width, height)
             if not self._trace_pass(job, packed, p, pixels, sums, display):
                 return
             if p.which == "grid":  # the coarse image shows whole, never half-filled
@@ -375,7 +374,16 @@ class ProgressiveRenderer:
                     return
             shown = self._record_change(job, p, display.reshape(height, width, 3), shown)
         final = sums.reshape(height, width, 3) / spp   # as render(): Σ over samples 0..s−1, then / s
-        self._publish(job, final, done=True)
+        self._publish(job, final, done=True, fresh=True)
+
+    def _pass_pixels(self, which: str, width: int, height: int) -> np.ndarray:
+        """pass_pixels(which, width, height), made once for every job of that size (a slider's
+        jobs all are): the lists cost 5 ms of a 640x480 job. The worker never writes to them."""
+        key = (which, width, height)
+        if key not in self._pixel_lists:
+            self._pixel_lists = {k: v for k, v in self._pixel_lists.items() if k[1:] == key[1:]}
+            self._pixel_lists[key] = pass_pixels(which, width, height)
+        return self._pixel_lists[key]
 
     def _trace_pass(self, job: _Job, packed, p: Pass, pixels: np.ndarray, sums, display) -> bool:
         """One pass in batches of about TARGET_SECONDS each; False once the job is stale."""
@@ -413,13 +421,7 @@ class ProgressiveRenderer:
         The batch is a row-major run, so every pixel between its first and last has sample
         m by now (in the full pass, the grid pixels in between had it from the coarse pass).
         """
-        a, b = int(flat[0]), int(flat[-1]) + 1
-        if b - a == len(flat):
-            sums[a:b] += out            # a contiguous run: slices, no gather/scatter
-        else:
-            sums[flat] += out
-        if p.which != "grid":
-            display[a:b] = sums[a:b] / (p.sample + 1)
+        _add_samples(sums, display, flat, out, p.sample + 1 if p.which != "grid" else 0)
 
     def _record_change(self, job: _Job, p: Pass, display: np.ndarray, before: np.ndarray | None) -> np.ndarray:
         """The pass's :class:`PassChange` (none for the first); returns the image it left, in levels."""
@@ -434,9 +436,11 @@ class ProgressiveRenderer:
                 job.changes.append(change)
         return levels
 
-    def _publish(self, job: _Job, display: np.ndarray, done: bool = False) -> bool:
-        """Hand the UI a copy of ``display`` (copied outside the lock); False if the job is stale."""
-        image = display.copy()
+    def _publish(self, job: _Job, display: np.ndarray, done: bool = False, fresh: bool = False) -> bool:
+        """Hand the UI a copy of ``display`` (copied outside the lock; ``fresh``: the worker
+        made it for this and keeps no reference, so it is handed out as it is); False if
+        the job is stale."""
+        image = display if fresh else display.copy()
         image.setflags(write=False)
         with self._cond:
             if self._stale(job):
@@ -453,3 +457,17 @@ class ProgressiveRenderer:
             except Exception:  # noqa: BLE001 -- a wake that fails only leaves the frame to its pace
                 pass
         return True
+
+
+@jit
+def _add_samples(sums, display, flat, out, count):
+    """sums[flat] += out; then, if ``count``, display[a:b] = sums[a:b] / count over the run
+    from the batch's first pixel to its last. One compiled pass: numpy's scatter-add and
+    the division took 11 ms of a 640x480 pass's 120 here."""
+    for k in range(flat.shape[0]):
+        for c in range(3):
+            sums[flat[k], c] += out[k, c]
+    if count > 0 and flat.shape[0] > 0:
+        for f in range(flat[0], flat[-1] + 1):
+            for c in range(3):
+                display[f, c] = sums[f, c] / count
