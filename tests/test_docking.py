@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import json
 
+import numpy as np
 import pytest
 
 import tracer
@@ -297,3 +298,33 @@ def test_a_minimised_or_tiny_window_draws_what_fits_and_keeps_the_arrangement(si
         viewer.state.font_scale = 2.0
         frames(target, viewer)
         assert same(viewer.state.panes.arrangement, deep)
+
+
+@pytest.mark.parametrize("theme", ["dark", "light"])
+def test_docked_panes_show_the_pane_fill_and_a_floating_pane_keeps_its_own(theme):
+    """Docked panes draw no background (the frame is cleared to what it would be, which
+    saves llvmpipe a million blended pixels a frame); a pane floating over the image
+    still hides it behind its fill."""
+    from viewer.app import pane_fill, panes_of
+    from viewer.arrangement import completed
+
+    with docked_viewer() as (target, viewer):
+        viewer.state.theme = theme
+        viewer.state.wait_image(60)
+        frames(target, viewer)
+        fill = np.round(255 * np.array(pane_fill(theme)[:3]))
+        x, y, w, h = window_rect("tree")                       # an empty stretch of the docked diagram pane
+        spot = target.read_rgb()[int(y + h - 12), int(x + w / 2)]
+        assert np.abs(spot - fill).max() <= 1, f"docked pane shows {spot}, the fill is {fill}"
+
+        sky = (np.abs(target.read_rgb().astype(int) - (89, 153, 242)).max(axis=2) < 4)   # the image's sky
+        ys, xs = np.nonzero(sky)
+        x0, y0 = float(np.median(xs)), float(ys.min())
+        arrangement = completed(default(1600, 900), tuple(p for p in panes_of(False) if p != "tree"), (), 1600, 900)
+        floating = (x0 - 150, y0, 300.0, 200.0)
+        viewer.state.panes.load(Arrangement(arrangement.root, (("tree", floating),)))
+        frames(target, viewer, 6)
+        assert window_rect("tree") == floating
+        assert sky[int(y0 + 60), int(x0)], "no sky under the spot the floating pane covers"
+        spot = target.read_rgb()[int(y0 + 60), int(x0)].astype(int)   # inside it, below its text
+        assert np.abs(spot - fill).max() <= 12, f"the floating pane shows {spot} over the sky, not its fill {fill}"

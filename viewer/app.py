@@ -39,6 +39,14 @@ MIN_AREA = (160.0, 100.0)  # points under the menu bar below which no pane is dr
 TARGET_STEP = 64           # pixels: the 3D view's framebuffer is a whole number of these
 
 
+def pane_fill(theme: str) -> tuple[float, float, float, float]:
+    """The colour a pane's window background leaves over the theme's background: the
+    frame is cleared to it, and docked panes draw no fill of their own (panels.is_docked)."""
+    bg = imgui.get_style().color_(imgui.Col_.window_bg)
+    under = BACKGROUND[theme]
+    return (*(c * bg.w + u * (1.0 - bg.w) for c, u in zip((bg.x, bg.y, bg.z), under)), 1.0)
+
+
 @dataclasses.dataclass
 class Layout:
     """Pane rectangles in points: (x, y, width, height), y down from the top. ``scene`` is
@@ -166,9 +174,10 @@ class Viewer:
         io = imgui.get_io()
         self.scale = io.display_framebuffer_scale.x or 1.0
         imgui.get_style().font_scale_main = state.font_scale
-        fbo.clear(*BACKGROUND[state.theme])
         if state.blackout:
+            fbo.clear(*BACKGROUND[state.theme])
             return self._keys()
+        fbo.clear(*pane_fill(state.theme))
         size = io.display_size.x, io.display_size.y
         self._upload_image()
         self._scene_due = None

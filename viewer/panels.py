@@ -36,7 +36,12 @@ def begin_panel(state, pane: str, rect, title: str | None = None, flags: int = 0
     close button hides it, the View menu shows it again), or fixed at ``rect`` (x, y, w, h)."""
     name = window_name(pane, title)
     if rect is None:
+        docked = is_docked(pane)
+        if docked:                               # the frame's clear is its fill (app.pane_fill)
+            imgui.push_style_color(imgui.Col_.window_bg, (0.0, 0.0, 0.0, 0.0))
         _, still_open = imgui.begin(name, True, flags | imgui.WindowFlags_.no_collapse)
+        if docked:
+            imgui.pop_style_color()
         if not still_open:
             state.panes.set_shown(pane, False)
         return
@@ -44,6 +49,15 @@ def begin_panel(state, pane: str, rect, title: str | None = None, flags: int = 0
     imgui.set_next_window_pos((x, y))
     imgui.set_next_window_size((w, h))
     imgui.begin(f"{name} alone", None, FIXED | flags)    # not the docked window: that keeps its place
+
+
+def is_docked(pane: str) -> bool:
+    """Whether ``pane``'s window was in a dock node last frame. A docked pane draws no
+    background of its own: the panes tile the frame, whose clear colour is what their
+    fill would be (CPU-rendered GL fills ~150 million pixels a second, and the panes'
+    backgrounds were a million of them a frame). A floating one keeps its fill."""
+    window = imgui.internal.find_window_by_name(f"###{pane}")
+    return window is not None and window.dock_node is not None and window.dock_id != 0
 
 
 def controls(state, rect) -> None:
