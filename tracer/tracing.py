@@ -121,7 +121,7 @@ def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int) -> tuple
     precision = precision_of(packed)
     k = kernel(precision)
     pixels = np.ascontiguousarray(pixels, dtype=np.int64).reshape(-1, 2)
-    out = np.zeros((len(pixels), 3))
+    out = np.empty((len(pixels), 3))          # the kernel writes every row
     max_depth = int(packed.ip[L.IP_MAX_DEPTH])
     chunks = chunk_count(max_depth)
     stacks = k.stack_for(max_depth, chunks)
@@ -135,9 +135,9 @@ def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int) -> tuple
 
 def all_pixels(width: int, height: int) -> np.ndarray:
     """Every (i, j) of the image, row by row."""
-    pixels = np.empty((width * height, 2), np.int64)
-    pixels[:, 1], pixels[:, 0] = np.divmod(np.arange(width * height), width)
-    return pixels
+    pixels = np.empty((height, width, 2), np.int64)
+    pixels[..., 0], pixels[..., 1] = np.arange(width), np.arange(height)[:, None]
+    return pixels.reshape(-1, 2)
 
 
 def render(scene: Scene, progress=None, offset_scale: float | None = None,
@@ -154,21 +154,24 @@ def render(scene: Scene, progress=None, offset_scale: float | None = None,
     spp = scene.render.samples_per_pixel
     packed = pack(scene, offset_scale, precision)
     render_pixels(packed, np.zeros((0, 2), np.int64), 0, 0)  # compile (or load) before the clock starts
-    sums = np.zeros((height, width, 3))
     counts = RayCounts()
     band = height if progress is None else max(1, height // 20)
     start = time.perf_counter()
+    bands = []
     for j0 in range(0, height, band):
         j1 = min(height, j0 + band)
         pixels = all_pixels(width, j1 - j0)
         pixels[:, 1] += j0
         out, c = render_pixels(packed, pixels, 0, spp)
-        sums[j0:j1] = out.reshape(j1 - j0, width, 3)
+        bands.append(out.reshape(j1 - j0, width, 3))
         counts.add(c)
         if progress is not None:
             progress(j1, height)
+    sums = bands[0] if len(bands) == 1 else np.concatenate(bands)
+    if spp > 1:
+        sums /= spp                             # the mean; x / 1 is x, so one sample needs no pass
     seconds = time.perf_counter() - start
-    return RenderResult(image=sums / spp, rays=counts, seconds=seconds)
+    return RenderResult(image=sums, rays=counts, seconds=seconds)
 
 
 def render_image(scene: Scene) -> np.ndarray:
