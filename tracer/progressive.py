@@ -214,6 +214,7 @@ class ProgressiveRenderer:
         self._thread: threading.Thread | None = None
         self._image = np.zeros((0, 0, 3))
         self._image.setflags(write=False)
+        self._live: np.ndarray | None = None  # the worker's display, when the image is handed out live
         self._image_generation = 0
         self._version = 0
         self._sizer = BatchSizer(target_seconds)
@@ -271,6 +272,9 @@ class ProgressiveRenderer:
         (no black flash while a slider moves); ``image_generation`` says whose.
         """
         with self._cond:
+            if self._image is None:                  # published live: the copy is made once, here
+                self._image = self._live.copy()
+                self._image.setflags(write=False)
             return self._image
 
     @property
@@ -402,7 +406,9 @@ class ProgressiveRenderer:
             seconds = time.perf_counter() - t0
             self._sizer.update(lo, hi, seconds)
             lo = hi
-            self._accumulate(sums, display, batch[:, 1] * width + batch[:, 0], out, p)
+            flat = batch[:, 1] * width + batch[:, 0]
+            with self._cond:                        # display may be the image handed out: see _publish
+                self._accumulate(sums, display, flat, out, p)
             with self._cond:
                 if self._stale(job):
                     return False
@@ -437,15 +443,21 @@ class ProgressiveRenderer:
         return levels
 
     def _publish(self, job: _Job, display: np.ndarray, done: bool = False, fresh: bool = False) -> bool:
-        """Hand the UI a copy of ``display`` (copied outside the lock; ``fresh``: the worker
-        made it for this and keeps no reference, so it is handed out as it is); False if
-        the job is stale."""
-        image = display if fresh else display.copy()
-        image.setflags(write=False)
+        """Hand the UI ``display``; False if the job is stale. ``fresh``: the worker made it
+        for this and keeps no reference, so it is handed out as it is. Otherwise it is
+        handed out live: :attr:`image` copies it, under the lock the worker's writes to it
+        take, the first time it is asked for after this, so the worker does not copy the
+        whole image after every batch (a 640x480 one is 7 MB) for frames that, drawn a few
+        times a second, want one copy in several."""
         with self._cond:
             if self._stale(job):
                 return False
-            self._image, self._image_generation = image, job.generation
+            if fresh:
+                self._image, self._live = display, None
+                display.setflags(write=False)
+            else:
+                self._image, self._live = None, display
+            self._image_generation = job.generation
             self._version += 1
             first, job.shown = not job.shown, True
             if done:
