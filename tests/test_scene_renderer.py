@@ -117,6 +117,27 @@ def test_default_scene_preview(target):
     assert through[yellow, 1].mean() > through[red, 1].mean() + 30
 
 
+def test_a_new_light_count_shades_the_same_meshes_with_that_many_lights(target):
+    """The mesh shader is compiled per light count; an edit that adds or removes a light
+    keeps the meshes' buffers and draws them with the new count's program."""
+    scene = one_sphere_scene()
+    lit_from = {"above": dataclasses.replace(scene.lights[0], position=(0.0, 5.0, 5.0)),
+                "below": dataclasses.replace(scene.lights[0], position=(0.0, -5.0, 5.0))}
+    top, bottom = (0.0, 0.7, 0.7), (0.0, -0.7, 0.7)               # on the sphere, facing the viewer
+    with scene_renderer(target) as renderer:
+        seen = {}
+        for name, lights in (("one", ("above",)), ("none", ()), ("two", ("above", "below")), ("one again", ("above",))):
+            renderer.set_scene(dataclasses.replace(scene, lights=tuple(lit_from[k] for k in lights)))
+            vbo = renderer._geometry[next(iter(renderer._geometry))]["vbo"]
+            rgb, rect, view, proj = draw(target, renderer, front_orbit())
+            seen[name] = (vbo, pixels_at(rgb, [top, bottom], view, proj, rect)[:, 0])
+    (vbo, one), (_, none), (_, two), (vbo_again, again) = seen.values()
+    assert vbo_again is vbo                                       # the same buffers all along
+    np.testing.assert_array_equal(again, one)
+    assert one[0] > none[0] + 40 and abs(one[1] - none[1]) <= 2   # the light above brightens the top only
+    assert two[1] > none[1] + 40 and abs(two[0] - one[0]) <= 2    # the one below, the bottom
+
+
 def test_window_image_in_place_and_orientation(target):
     scene = tracer.load_scene()
     cam = scene.camera

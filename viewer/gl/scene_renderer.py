@@ -42,9 +42,13 @@ in vec3 in_position; in vec3 in_normal;
 out vec3 v_world; out vec3 v_normal;
 void main() { v_world = in_position; v_normal = in_normal; gl_Position = proj * view * vec4(in_position, 1.0); }
 """
+#: The 3D pane's shading; N_LIGHTS is compiled in (mesh_fs), one program per light count:
+#: a loop with a constant count and arrays of that size unroll, and on llvmpipe that took
+#: the Whitted scene's meshes from 6 to 3 ms a frame (a uniform count indexes by gathers).
 MESH_FS = """#version 330
-uniform vec3 eye; uniform float headlight; uniform int n_lights;
-uniform vec3 light_pos[%d]; uniform vec3 light_rgb[%d];
+#define N_LIGHTS %d
+uniform vec3 eye; uniform float headlight;
+uniform vec3 light_pos[N_LIGHTS > 0 ? N_LIGHTS : 1]; uniform vec3 light_rgb[N_LIGHTS > 0 ? N_LIGHTS : 1];
 uniform vec3 color; uniform vec3 color2; uniform float checker_size;   // 0: no checker
 uniform vec3 spec_color; uniform float ks; uniform float shininess; uniform float kr; uniform float alpha;
 in vec3 v_world; in vec3 v_normal; out vec4 f_color;
@@ -58,7 +62,7 @@ void main() {
     vec3 V = normalize(eye - v_world);
     vec3 N = dot(n_out, V) < 0.0 ? -n_out : n_out;   // two-sided: planes, triangles, insides
     vec3 rgb = 0.2 * od + headlight * max(dot(N, V), 0.0) * od;
-    for (int k = 0; k < n_lights; ++k) {
+    for (int k = 0; k < N_LIGHTS; ++k) {
         vec3 L = normalize(light_pos[k] - v_world);
         vec3 H = normalize(L + V);
         float spec = dot(N, L) > 0.0 ? pow(max(dot(N, H), 0.0), shininess) : 0.0;
@@ -68,7 +72,7 @@ void main() {
     vec3 sky = mix(vec3(0.25, 0.25, 0.28), vec3(0.8, 0.88, 1.0), 0.5 + 0.5 * R.y);
     f_color = vec4(mix(rgb, sky * (0.5 + 0.5 * od), 0.5 * kr), alpha);
 }
-""" % (MAX_LIGHTS, MAX_LIGHTS)
+"""
 IMAGE_VS = """#version 330
 uniform mat4 view; uniform mat4 proj;
 in vec3 in_position; in vec2 in_uv; out vec2 v_uv;
@@ -169,7 +173,8 @@ class SceneRenderer:
 
     def __init__(self, ctx: moderngl.Context):
         self.ctx = ctx
-        self.mesh_prog = ctx.program(vertex_shader=MESH_VS, fragment_shader=MESH_FS)
+        self._mesh_progs: dict[int, moderngl.Program] = {}    # by light count
+        self.mesh_prog = self._mesh_program(0)
         self.image_prog = ctx.program(vertex_shader=IMAGE_VS, fragment_shader=IMAGE_FS)
         self.line_prog = ctx.program(vertex_shader=LINE_VS, fragment_shader=LINE_FS)
         self.line_corners = ctx.buffer(np.array([0, -1, 0, 1, 1, -1, 1, 1], "f4").tobytes())
@@ -190,6 +195,8 @@ class SceneRenderer:
         mesh's material does not upload the mesh again."""
         center, radius = scene_extent(scene)
         extent = (tuple(float(c) for c in center), float(radius))
+        self.lights = list(scene.lights[:MAX_LIGHTS])
+        self.mesh_prog = self._mesh_program(len(self.lights))
         geometry, self.meshes = {}, []
         for obj in scene.objects:
             finite = shapes.of(obj.shape).bounds(obj.shape) is not None   # else drawn around the extent
@@ -197,6 +204,9 @@ class SceneRenderer:
             entry = self._geometry.get(key)
             if entry is None or entry["object"] is not obj:
                 entry = self._upload_object(obj, center, radius)
+            elif entry["vao"].program is not self.mesh_prog:      # another light count: its program
+                entry["vao"].release()
+                entry["vao"] = self._mesh_vao(entry["vbo"], entry["ibo"])
             geometry[key] = entry
             m = scene.material_of(obj)
             uniforms = {"color": tuple(m.color), "spec_color": tuple(m.specular_color), "ks": m.ks,
@@ -209,15 +219,22 @@ class SceneRenderer:
             if geometry.get(key) is not entry:
                 self._release(entry)
         self._geometry = geometry
-        self.lights = list(scene.lights[:MAX_LIGHTS])
+
+    def _mesh_program(self, lights: int) -> moderngl.Program:
+        if lights not in self._mesh_progs:
+            self._mesh_progs[lights] = self.ctx.program(vertex_shader=MESH_VS, fragment_shader=MESH_FS % lights)
+        return self._mesh_progs[lights]
+
+    def _mesh_vao(self, vbo, ibo) -> moderngl.VertexArray:
+        return self.ctx.vertex_array(self.mesh_prog, [(vbo, "3f 3f", "in_position", "in_normal")],
+                                     index_buffer=ibo, index_element_size=4)
 
     def _upload_object(self, obj, center, radius) -> dict:
         positions, normals, indices = object_mesh(obj, 1.25 * radius, center)
         vbo = self.ctx.buffer(np.hstack([positions, normals]).astype("f4").tobytes())
         ibo = self.ctx.buffer(indices.astype("u4").tobytes())
-        vao = self.ctx.vertex_array(self.mesh_prog, [(vbo, "3f 3f", "in_position", "in_normal")],
-                                    index_buffer=ibo, index_element_size=4)
-        return {"object": obj, "vao": vao, "vbo": vbo, "ibo": ibo, "center": positions.mean(axis=0)}
+        return {"object": obj, "vao": self._mesh_vao(vbo, ibo), "vbo": vbo, "ibo": ibo,
+                "center": positions.mean(axis=0)}
 
     def set_window_image(self, image, corners) -> None:
         """Show ``image`` (row 0 = top = the wt side, column 0 = the wl side) on the window
@@ -332,10 +349,10 @@ class SceneRenderer:
         fbo.viewport, fbo.scissor = saved
 
     def _set_lights(self, eye) -> None:
-        pos, rgb = np.zeros((MAX_LIGHTS, 3)), np.zeros((MAX_LIGHTS, 3))
+        pos, rgb = np.zeros((max(1, len(self.lights)), 3)), np.zeros((max(1, len(self.lights)), 3))
         for k, light in enumerate(self.lights):
             pos[k], rgb[k] = light.position, np.asarray(light.intensity) * 0.8
-        _set(self.mesh_prog, light_pos=pos, light_rgb=rgb, n_lights=len(self.lights),
+        _set(self.mesh_prog, light_pos=pos, light_rgb=rgb,
              eye=tuple(float(x) for x in eye), headlight=HEADLIGHT)
 
     def _draw_mesh(self, mesh: dict) -> None:
@@ -377,6 +394,7 @@ class SceneRenderer:
             for entry in self.lines.values():
                 self._release(entry)
             self.lines.clear()
-            for obj in (self.line_corners, self.mesh_prog, self.image_prog, self.line_prog):
+            for obj in (self.line_corners, *self._mesh_progs.values(), self.image_prog, self.line_prog):
                 obj.release()
+            self._mesh_progs.clear()
             self.mesh_prog = None
