@@ -8,7 +8,8 @@
   drawing frames meanwhile as the window does, woken by the coarse image; and idle);
 - a click: the frame it happens in (the tree is traced on the viewer's worker), and the
   time until a frame shows the tree (frames drawn back to back meanwhile);
-- 10,000 ray segments: upload and draw.
+- 10,000 ray segments: upload and draw, with the camera still (the line layers drawn once and
+  composited from a texture) and moving (drawn anew each frame).
 Medians of several runs; the machine's other load is part of what is measured.
 """
 
@@ -127,11 +128,24 @@ def main() -> None:
         start = time.perf_counter()
         viewer.renderer.set_lines("bench", lines, see_through=True)
         upload = 1e3 * (time.perf_counter() - start)
-        base = statistics.median([frame_ms(target, viewer) for _ in range(5)])
+
+        def frames(moving: bool) -> float:
+            """Median frame; ``moving``: the camera turns a little before each (the cached
+            line layer is drawn anew), as while a student drags the 3D pane."""
+            times = []
+            for _ in range(5):
+                if moving:
+                    state.rotate_view(2.0, 0.0)
+                times.append(frame_ms(target, viewer))
+            return statistics.median(times)
+
+        still, moving = frames(False), frames(True)
         viewer.renderer.set_lines("bench", None)
-        without = statistics.median([frame_ms(target, viewer) for _ in range(5)])
-        print(f"10,000 segments: upload {upload:.1f} ms; frame {base:.1f} ms with them, {without:.1f} ms without "
-              f"(+{base - without:.1f} ms, llvmpipe rasterising on the CPU)")
+        still_without, moving_without = frames(False), frames(True)
+        print(f"10,000 segments: upload {upload:.1f} ms; frame {still:.1f} ms with them, {still_without:.1f} ms "
+              f"without (+{still - still_without:.1f} ms: drawn once, then composited); with the camera moving, "
+              f"{moving:.1f} against {moving_without:.1f} ms (+{moving - moving_without:.1f} ms, llvmpipe "
+              f"rasterising them on the CPU each frame)")
         viewer.close()
         state.close()
 

@@ -233,7 +233,7 @@ def test_see_through_lines_show_dimmed_behind_objects(target, see_through):
         np.testing.assert_allclose(seen, expected, atol=2)        # dimmer: 0.3 over the sphere
 
 
-def test_ten_thousand_segments_in_one_draw_call(target, monkeypatch):
+def test_ten_thousand_segments_in_one_draw_call_then_from_the_cache(target, monkeypatch):
     rng = np.random.default_rng(7)
     n = 10_000
     starts = rng.uniform(-2, 2, (n, 3))
@@ -245,14 +245,72 @@ def test_ten_thousand_segments_in_one_draw_call(target, monkeypatch):
     with scene_renderer(target) as renderer:
         renderer.set_lines("tree", lines)
         draw(target, renderer, front_orbit())                     # warm-up: shader compilation
-        calls.clear()
-        t0 = time.perf_counter()
-        rgb, *_ = draw(target, renderer, front_orbit())
-        target.ctx.finish()
-        elapsed = time.perf_counter() - t0
-    print(f"\n10,000 segments: {elapsed * 1000:.1f} ms per draw (llvmpipe, {SIZE[0]}x{SIZE[1]})")
-    assert len(calls) == 1 and calls[0]["instances"] == n
+        renderer.set_lines("tree", lines)                         # the layer anew
+        instanced, pictures = [], []
+        for _ in range(3):          # drawn; still for a frame: drawn into the cache; then from it
+            calls.clear()
+            t0 = time.perf_counter()
+            rgb, *_ = draw(target, renderer, front_orbit())
+            target.ctx.finish()
+            elapsed = time.perf_counter() - t0
+            instanced.append([k["instances"] for k in calls if "instances" in k])
+            pictures.append(rgb)
+    print(f"\n10,000 segments: {elapsed * 1000:.1f} ms per draw from the cache (llvmpipe, {SIZE[0]}x{SIZE[1]})")
+    assert instanced == [[n], [n], []]                            # one call for them all, then none
+    assert (np.abs(pictures[2] - pictures[0]).max(axis=2) > 4).sum() <= 3
     assert (np.abs(rgb - BG).sum(axis=2) > 0).mean() > 0.2      # the lines cover the frame
+
+
+def many_lines_over_the_default_scene(rng, n):
+    scene = tracer.load_scene()
+    centre, radius = scene_extent(scene)
+    starts, ends = (centre + radius * rng.uniform(-0.5, 0.5, (n, 3)) for _ in range(2))
+    return scene, LineSet.of(starts, ends, (0.34, 0.71, 0.91, 1.0), "primary", 0, 1.5), \
+        LineSet.of(0.5 * starts[:40], 0.5 * ends[:40], (0.9, 0.6, 0.0, 1.0), "reflected", 1, 2.0)
+
+
+@pytest.mark.parametrize("change", ["nothing", "camera", "lines", "window", "scene"])
+def test_cached_lines_look_as_drawn_ones_and_follow_every_change(target, monkeypatch, change):
+    """Over CACHED_SEGMENTS the line layers come from a texture: the picture must be the one
+    drawing them gives (see-through and solid passes, dashes, markers, glass in front of and
+    behind them, in a viewport off the corner), before and after whatever they depend on changes."""
+    from viewer.gl import scene_renderer as module
+
+    rng = np.random.default_rng(11)
+    scene, rays, reflected = many_lines_over_the_default_scene(rng, 150)
+    image = tracer.render(scene.with_settings(width=32, height=24)).image
+    pictures = {}
+    for how, limit in (("drawn", 10**9), ("cached", 100)):
+        monkeypatch.setattr(module, "CACHED_SEGMENTS", limit)
+        with scene_renderer(target) as renderer:
+            renderer.set_scene(scene)
+            renderer.set_window_image(image, scene.camera.window_corners_world())
+            renderer.set_lines("rays", rays, see_through=True)
+            renderer.set_lines("reflected", reflected)
+            renderer.set_points("markers", rays.starts[:12], (1.0, 1.0, 1.0, 1.0), 10.0)
+            orbit = OrbitCamera((0, 0, 0), 1.0, 200.0, 35.0)
+            orbit.fit(*scene_extent(scene), aspect=400 / 300)
+            orbit.zoom(2)
+            viewport = (40, 30, 400, 300)
+            draw(target, renderer, orbit, viewport)
+            before, *_ = draw(target, renderer, orbit, viewport)  # still for a frame: cached
+            if change == "camera":
+                orbit.rotate(40.0, 10.0)
+            elif change == "lines":
+                renderer.set_lines("reflected", LineSet.of(rays.starts[:60], rays.ends[:60] * 0.3, (0.0, 0.62, 0.45, 1.0),
+                                                           "transmitted", 3, 3.0))
+            elif change == "window":
+                moved = dataclasses.replace(scene.camera, vrp=(0.0, 1.5, 3.0))
+                renderer.set_window_image(image, moved.window_corners_world())
+            elif change == "scene":
+                renderer.set_scene(dataclasses.replace(scene, objects=scene.objects[1:]))
+            moved, *_ = draw(target, renderer, orbit, viewport)   # just changed: drawn
+            after, *_ = draw(target, renderer, orbit, viewport)   # still again: cached anew
+        pictures[how] = before, moved, after
+    for drawn, cached in zip(pictures["drawn"], pictures["cached"]):
+        off = (np.abs(drawn - cached).max(axis=2) > 4).sum()     # a depth tie may fall the other way
+        assert off <= 3, f"{off} pixels of the cached lines are not the drawn ones"
+    assert (np.abs(pictures["drawn"][0] - pictures["drawn"][2]).max(axis=2) > 8).any() == (change != "nothing")
 
 
 def test_points_and_release(target):

@@ -36,6 +36,11 @@ HEADLIGHT = 0.3                  # intensity of the light at the observer's eye
 LINE_DEPTH_BIAS = 2e-4           # NDC z pulled towards the viewer: rays ending on a surface stay whole
 POINT = 4                        # the line shader's fifth pattern: a zero-length segment drawn as a disc
 
+#: Line layers with more segments than this in all are drawn into a texture and reused while
+#: nothing they depend on changes (the camera, the layers, the surfaces hiding them): on
+#: llvmpipe 10,000 long segments cost ~130 ms a frame drawn, ~4 ms composited.
+CACHED_SEGMENTS = 2000
+
 MESH_VS = """#version 330
 uniform mat4 view; uniform mat4 proj;
 in vec3 in_position; in vec3 in_normal;
@@ -82,6 +87,20 @@ IMAGE_FS = """#version 330
 uniform sampler2D image; uniform float alpha;
 in vec2 v_uv; out vec4 f_color;
 void main() { vec4 t = texture(image, v_uv); if (t.a < 0.01) discard; f_color = vec4(t.rgb, t.a * alpha); }
+"""
+LAYER_VS = """#version 330
+in vec2 in_corner; void main() { gl_Position = vec4(in_corner, 0.0, 1.0); }
+"""
+LAYER_FS = """#version 330
+uniform sampler2D layer; uniform sampler2D layer_depth; uniform ivec2 origin;
+out vec4 f_color;
+void main() {                                        // the cached lines, premultiplied, with their depth
+    ivec2 texel = ivec2(gl_FragCoord.xy) - origin;
+    vec4 c = texelFetch(layer, texel, 0);
+    if (c.a <= 0.0) discard;
+    f_color = c;
+    gl_FragDepth = texelFetch(layer_depth, texel, 0).r;
+}
 """
 LINE_VS = """#version 330
 uniform mat4 view; uniform mat4 proj; uniform vec2 viewport_size; uniform float depth_bias; uniform float width_scale;
@@ -178,6 +197,12 @@ class SceneRenderer:
         self.image_prog = ctx.program(vertex_shader=IMAGE_VS, fragment_shader=IMAGE_FS)
         self.line_prog = ctx.program(vertex_shader=LINE_VS, fragment_shader=LINE_FS)
         self.line_corners = ctx.buffer(np.array([0, -1, 0, 1, 1, -1, 1, 1], "f4").tobytes())
+        self.layer_prog = ctx.program(vertex_shader=LAYER_VS, fragment_shader=LAYER_FS)
+        self.layer_quad = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], "f4").tobytes())
+        self.layer_vao = ctx.vertex_array(self.layer_prog, [(self.layer_quad, "2f", "in_corner")])
+        self.overlay_revision = 0             # goes up with anything the cached lines depend on
+        self._overlay_cache: dict | None = None   # framebuffer, textures, and the key it was drawn for
+        self._last_overlay_key = None          # what the last frame's lines depended on
         self.meshes: list[dict] = []          # one per object: its vao, material uniforms
         self._geometry: dict = {}             # (id(object), extent or None) -> its buffers
         self.lights: list = []
@@ -219,6 +244,7 @@ class SceneRenderer:
             if geometry.get(key) is not entry:
                 self._release(entry)
         self._geometry = geometry
+        self.overlay_revision += 1
 
     def _mesh_program(self, lights: int) -> moderngl.Program:
         if lights not in self._mesh_progs:
@@ -257,8 +283,11 @@ class SceneRenderer:
             self.window["texture"].write(texels)
         (s0, s1), (t_top, t_bottom) = (0.5 / w, 1.0 - 0.5 / w), (0.5 / h, 1.0 - 0.5 / h)
         uv = np.array([[s0, t_bottom], [s1, t_bottom], [s1, t_top], [s0, t_top]])
-        vertices = np.hstack([np.asarray(corners, np.float64).reshape(4, 3), uv])[[0, 1, 3, 2]]
-        self.window["vbo"].write(vertices.astype("f4").tobytes())
+        vertices = np.hstack([np.asarray(corners, np.float64).reshape(4, 3), uv])[[0, 1, 3, 2]].astype("f4")
+        if not np.array_equal(vertices, self.window.get("vertices")):    # the window moved: it hides other lines
+            self.window["vertices"] = vertices
+            self.window["vbo"].write(vertices.tobytes())
+            self.overlay_revision += 1
 
     @property
     def window_texture(self) -> moderngl.Texture | None:
@@ -289,6 +318,7 @@ class SceneRenderer:
 
     def _upload(self, name: str, rows: np.ndarray | None, see_through: bool) -> None:
         """One instance per row: start 3, end 3, RGBA 4, pattern 1, width 1 (floats)."""
+        self.overlay_revision += 1
         layer = self.lines.get(name)
         if rows is None:
             if layer is not None:
@@ -330,11 +360,15 @@ class SceneRenderer:
         for mesh in self.meshes:
             if not mesh["translucent"]:
                 self._draw_mesh(mesh)
-        if self.window is not None:
-            self.window["texture"].use(0)
-            _set(self.image_prog, image=0, alpha=1.0)
-            self.window["vao"].render(moderngl.TRIANGLE_STRIP)
-        self._draw_overlays(width_scale)
+        self._draw_window_image()
+        key = (view.tobytes(), proj.tobytes(), viewport[2:], float(width_scale), self.overlay_revision)
+        if sum(layer["count"] for layer in self.lines.values()) <= CACHED_SEGMENTS:
+            self._draw_overlays(width_scale)
+        elif key in (self._last_overlay_key, self._overlay_cache and self._overlay_cache["key"]):
+            self._composite_overlays(viewport, key, width_scale)     # still for a frame: cache, reuse
+        else:
+            self._draw_overlays(width_scale)      # moving (the camera, an edit): drawing is cheaper
+        self._last_overlay_key = key
         # Glass last, far to near, without writing depth: back faces, then front faces.
         glass = sorted((m for m in self.meshes if m["translucent"]), key=lambda m: -np.linalg.norm(m["center"] - eye))
         fbo.depth_mask = False
@@ -358,6 +392,57 @@ class SceneRenderer:
     def _draw_mesh(self, mesh: dict) -> None:
         _set(self.mesh_prog, **mesh["uniforms"])
         mesh["vao"].render(moderngl.TRIANGLES)
+
+    def _draw_window_image(self) -> None:
+        if self.window is not None:
+            self.window["texture"].use(0)
+            _set(self.image_prog, image=0, alpha=1.0)
+            self.window["vao"].render(moderngl.TRIANGLE_STRIP)
+
+    def _composite_overlays(self, viewport, key, width_scale: float) -> None:
+        """The line layers as :meth:`_draw_overlays` draws them, from a texture drawn once for
+        ``key`` (this camera, viewport size and these layers and surfaces), once they stood
+        still for a frame. It holds the lines premultiplied (straight-alpha sources blended
+        as SRC_ALPHA on colour and ONE on alpha add up to that) and their depth, which goes
+        into the frame's depth buffer so glass drawn next still hides behind a line in front."""
+        ctx, fbo = self.ctx, self.ctx.fbo
+        x, y, w, h = viewport
+        cache = self._overlay_cache
+        if cache is None or cache["size"] != (w, h):
+            self._release_overlay_cache()
+            color, depth = ctx.texture((w, h), 4), ctx.depth_texture((w, h))
+            depth.compare_func = ""                     # read as a number, not a shadow test
+            cache = self._overlay_cache = {"size": (w, h), "color": color, "depth": depth, "key": None,
+                                           "fbo": ctx.framebuffer(color_attachments=[color], depth_attachment=depth)}
+        if cache["key"] != key:
+            cache["fbo"].use()
+            cache["fbo"].clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+            cache["fbo"].color_mask = (False,) * 4       # the surfaces that hide lines: depth only
+            for mesh in self.meshes:
+                if not mesh["translucent"]:
+                    self._draw_mesh(mesh)
+            self._draw_window_image()
+            cache["fbo"].color_mask = (True,) * 4
+            ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)
+            self._draw_overlays(width_scale)
+            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+            cache["key"] = key
+            fbo.use()
+            fbo.viewport = fbo.scissor = viewport
+        cache["color"].use(0)
+        cache["depth"].use(1)
+        _set(self.layer_prog, layer=0, layer_depth=1, origin=(x, y))
+        ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
+        ctx.depth_func = "1"                             # every cached fragment, with its own depth
+        self.layer_vao.render(moderngl.TRIANGLE_STRIP)
+        ctx.depth_func = "<"
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+
+    def _release_overlay_cache(self) -> None:
+        if self._overlay_cache is not None:
+            for name in ("fbo", "color", "depth"):
+                self._overlay_cache[name].release()
+            self._overlay_cache = None
 
     def _draw_overlays(self, width_scale: float) -> None:
         """Each layer: if see-through, once with no depth test at alpha 0.3; then solid."""
@@ -394,7 +479,9 @@ class SceneRenderer:
             for entry in self.lines.values():
                 self._release(entry)
             self.lines.clear()
-            for obj in (self.line_corners, *self._mesh_progs.values(), self.image_prog, self.line_prog):
+            self._release_overlay_cache()
+            for obj in (self.line_corners, *self._mesh_progs.values(), self.image_prog, self.line_prog,
+                        self.layer_vao, self.layer_quad, self.layer_prog):
                 obj.release()
             self._mesh_progs.clear()
             self.mesh_prog = None
