@@ -4,7 +4,9 @@ Pixels are checked where the geometry says they must be: points are projected
 with ``viewer.orbit.project`` and the colour read there. The scene preview, the
 traced image on the view window (orientation: row 0 at wt, column 0 at wl),
 solid and dashed lines, RayTree's see-through pass, a 10 000-segment tree in one
-draw call, and a viewport that leaves the rest of the framebuffer alone.
+draw call and then from the line cache (which must look as drawn lines do and follow every
+change), a light count's own shader, and a viewport that leaves the rest of the
+framebuffer alone.
 """
 
 from __future__ import annotations

@@ -14,7 +14,9 @@ quads, one instance per segment: 10 000 segments are one draw call, widths are
 framebuffer pixels times ``width_scale`` (the pixels per point of a HiDPI frame), dashes
 come from the distance along the segment in pixels, one dash unit a line width. A
 ``see_through`` layer is drawn as RayTree does: first without depth test at alpha
-0.3, then solid with depth test, so rays behind objects show dimmed.
+0.3, then solid with depth test, so rays behind objects show dimmed. Past
+``CACHED_SEGMENTS`` the layers are drawn so once into a texture (with their depth) when
+what they depend on has stood still for a frame, and composited from it until it moves.
 
 Matrices are numpy 4×4 in column-vector form (``viewer.orbit``). ``draw`` leaves
 blending on and depth test and culling off, as ``ImGuiRenderer`` expects.
