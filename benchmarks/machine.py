@@ -18,6 +18,12 @@ from dataclasses import dataclass, field
 #: runnable tasks per usable core.
 BUSY_SHARE = 0.10
 BUSY_LOAD_PER_CORE = 0.25
+#: A stretch is flagged as slowed when its speed probe (the same small piece of work, timed
+#: before and after it) took this many times the fastest probe of the run: on a virtual
+#: machine the host can slow the guest with no steal time and no other process showing
+#: (on this project's machine the headline once ran at 81-88 ms for a stretch of minutes,
+#: 57 ms before and after, with 0% taken by others).
+SLOW_PROBE = 1.2
 
 
 def cpu_model() -> str:
@@ -71,6 +77,15 @@ class Load:
     others_share: float | None = None   # share of all CPUs used by other processes
     steal_share: float | None = None    # share taken by the hypervisor (a VM's neighbours)
     own_share: float = 0.0              # share this process (and its children) used
+    probe: tuple[float, float] | None = None   # the speed probe's seconds, before and after
+
+    def slowed(self, best: float) -> float | None:
+        """How many times the run's fastest probe ``best`` this stretch's slower probe took,
+        if that is more than SLOW_PROBE; else None."""
+        if self.probe is None or best <= 0.0:
+            return None
+        ratio = max(self.probe) / best
+        return ratio if ratio > SLOW_PROBE else None
 
     @property
     def busy(self) -> bool:
@@ -88,14 +103,23 @@ class Load:
         if self.steal_share:
             parts.append(f"the hypervisor took {self.steal_share:.0%}")
         parts.append(f"this benchmark {self.own_share:.0%}")
+        if self.probe is not None:
+            parts.append(f"the speed probe {self.probe[0] * 1e3:.1f} ms before, {self.probe[1] * 1e3:.1f} ms after")
         return ", ".join(parts)
 
 
 class LoadMeter:
-    """``with LoadMeter() as m: ...`` then ``m.load``: the machine's load over the block."""
+    """``with LoadMeter(probe) as m: ...`` then ``m.load``: the machine's load over the block,
+    and, with ``probe`` (a function returning the seconds a fixed piece of work took), how
+    fast the machine ran just before and just after it (outside the measured stretch)."""
+
+    def __init__(self, probe=None):
+        self._probe = probe
 
     def __enter__(self) -> LoadMeter:
+        before = self._probe() if self._probe is not None else None
         self.load = Load(load_before=os.getloadavg())
+        self._before = before
         self._stat, self._own, self._start = _proc_stat(), _own_cpu(), time.perf_counter()
         return self
 
@@ -113,6 +137,8 @@ class LoadMeter:
             load.own_share = min(1.0, own / total)
         else:
             load.own_share = own / max(load.seconds * usable_cores(), 1e-9)
+        if self._probe is not None:
+            load.probe = (self._before, self._probe())
 
 
 @dataclass

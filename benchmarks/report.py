@@ -28,18 +28,49 @@ def _setting(row: dict) -> str:
     return row["label"]
 
 
+def _stretches(r: dict) -> tuple:
+    return (("the headline", r["headline_load"]), *((s["name"], s["load"]) for s in r["sweeps"]),
+            ("precision", r["precision_load"]), ("casting", r["casting_load"]), ("scaling", r["scaling_load"]))
+
+
+def fastest_probe(r: dict) -> float | None:
+    """The fastest speed probe of the run (machine.LoadMeter), or None if none was timed."""
+    probes = [t for _, l in (*_stretches(r), ("the run", r["load"])) if l.probe for t in l.probe]
+    return min(probes) if probes else None
+
+
+def headline_slowed(r: dict) -> str:
+    """' — the machine ran N× slower …' where the headline's speed probe says so, else ''."""
+    best = fastest_probe(r)
+    ratio = r["headline_load"].slowed(best) if best else None
+    return (f" — **the machine ran slower while it was measured** (its speed probe took {ratio:.2f}× the "
+            "run's fastest): rerun for figures to compare") if ratio else ""
+
+
 def machine_section(r: dict) -> list[str]:
     m, load = r["machine"], r["load"]
     lines = ["## Machine and load", "",
              f"{m['cpu']}, {m['cores']} cores ({m['cores_usable']} usable), numba {m['numba']} with "
              f"{m['numba_threads']} threads, numpy {m['numpy']}, Python {m['python']}; {m['platform']}.", "",
              f"Over the whole run ({r['seconds']:.0f} s): {load.summary()}.", ""]
-    busy = [name for name, l in (("the headline", r["headline_load"]), *((s["name"], s["load"]) for s in r["sweeps"]),
-                                 ("precision", r["precision_load"]), ("casting", r["casting_load"]), ("scaling", r["scaling_load"])) if l.busy]
+    stretches = _stretches(r)
+    busy = [name for name, l in stretches if l.busy]
     if load.busy or busy:
         lines += [f"> **Warning: other work was running** during {', '.join(busy) or 'the run'}. "
                   "Absolute times here are slower and noisier than on an idle machine; the ratios to the "
                   "numpy peer, measured alternately in the same run, carry the headline.", ""]
+    best = fastest_probe(r)
+    if best is not None:
+        slowest = max(t for _, l in (*stretches, ("the run", load)) if l.probe for t in l.probe)
+        slowed = [(name, l.slowed(best)) for name, l in stretches if l.slowed(best)]
+        lines += [f"Speed probe (the default scene at 160×120, the fastest of 5 renders, timed before and after each "
+                  f"stretch): fastest {best * 1e3:.2f} ms, slowest {slowest * 1e3:.2f} ms in this run.", ""]
+        if slowed:
+            lines += ["> **Warning: the machine ran slower** during "
+                      + ", ".join(f"{name} (the probe took {ratio:.2f}× its fastest)" for name, ratio in slowed)
+                      + ", with no other process to show for it (a virtual machine's host can do this). Those "
+                      "times are low against the rest of the run and against other runs; the ratios to the numpy "
+                      "peer, measured alternately, less so. Rerun for figures to compare.", ""]
     p = r["parallel"]
     n = p["threads"]
     lines += [f"Parallel check (headline image): {n} threads trace it {p['speedup']:.2f}× as fast as 1 "
@@ -70,7 +101,8 @@ def headline_section(r: dict) -> list[str]:
             f"{len(k.runs)} alternating runs each after one warm-up, the kernel's threads kept busy "
             f"{WAKE_SECONDS * 1e3:.0f} ms on a small image before each of its runs (on a virtual machine an idle "
             "core can come back late); whole `render` calls (the kernel's "
-            f"tracing alone: {_s(h['trace_only'].median)}). Load: {r['headline_load'].summary()}.", "",
+            f"tracing alone: {_s(h['trace_only'].median)}). Load: {r['headline_load'].summary()}"
+            f"{headline_slowed(r)}.", "",
             *_table(["implementation", "median (min–max)", "Mrays/s", "speed-up", "warm-up"], rows), "",
             f"Images agree to {h['max_abs_diff']:.1e} (largest difference); rays per image "
             f"{'identical' if h['rays'] == h['peer_rays'] else 'DIFFER: ' + str(h['peer_rays'])}.", ""]
@@ -264,7 +296,8 @@ def write(r: dict, out: Path) -> str:
              f"Headline: the kernel traced **{head['rays'] / head['kernel'].median / 1e6:.1f} Mrays/s**, "
              f"**{head['ratio']:.1f}×** the numpy peer in the same run, on {r['machine']['cpu']} "
              f"({r['machine']['cores_usable']} cores) with {r['load'].summary()}"
-             + (" — **other work was running**" if r["load"].busy else "") + ". " + default_advice(r), "",
+             + (" — **other work was running**" if r["load"].busy else "") + headline_slowed(r) + ". "
+             + default_advice(r), "",
              *machine_section(r), *headline_section(r), *sweep_section(r, out), *precision_section(r),
              *casting_section(r),
              *scaling_section(r, out), *not_measured()]

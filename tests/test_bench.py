@@ -191,6 +191,7 @@ def test_the_bench_runs_end_to_end_and_writes_its_report(tmp_path, capsys):
     for s in results["sweeps"]:
         assert {x["precision"] for x in s["rows"]} == {"float64", "float32"}
     assert "float32 speed-up" in report and "float64 stays the default" in report
+    assert "Speed probe (the default scene at 160×120" in report and results["headline_load"].probe is not None
 
 
 def test_quick_leaves_the_float32_build_out_and_says_so():
@@ -237,3 +238,34 @@ def test_a_run_is_flagged_busy_by_what_others_took_not_by_its_own_load_average()
     assert Load(load_before=(0.0, 0.0, 0.0), others_share=BUSY_SHARE + 0.05).busy
     assert Load(load_before=(0.0, 0.0, 0.0), others_share=0.02, steal_share=BUSY_SHARE).busy
     assert Load(load_before=(8.0, 8.0, 8.0)).busy and not Load(load_before=(0.0, 0.0, 0.0)).busy
+
+
+def test_a_stretch_is_flagged_slowed_by_its_speed_probe_against_the_run_s_fastest():
+    """On a virtual machine the host can slow the guest with nothing in /proc to show for
+    it: each stretch's probe (the same small render before and after it) tells."""
+    import time
+
+    from benchmarks import report
+    from benchmarks.machine import SLOW_PROBE, Load
+
+    def load(*probe):
+        return Load(load_before=(0.0, 0.0, 0.0), others_share=0.0, steal_share=0.0, probe=probe or None)
+
+    calm = {"headline_load": load(0.010, 0.011), "sweeps": [{"name": "mirrors", "load": load(0.010, 0.010)}],
+            "precision_load": load(0.011, 0.010), "casting_load": load(), "scaling_load": load(0.010, 0.010),
+            "load": load(0.010, 0.010)}
+    assert report.fastest_probe(calm) == 0.010 and report.headline_slowed(calm) == ""
+    slowed = {**calm, "headline_load": load(0.016, 0.011)}
+    assert load(0.016, 0.011).slowed(0.010) == pytest.approx(1.6) and load(0.011, 0.011).slowed(0.010) is None
+    assert SLOW_PROBE < 1.6 and "1.60×" in report.headline_slowed(slowed)
+
+    calls = iter([0.25, 0.5])
+
+    def probe():
+        time.sleep(0.05)                       # the probe's own time is outside the stretch
+        return next(calls)
+
+    with LoadMeter(probe) as meter:
+        pass
+    assert meter.load.probe == (0.25, 0.5) and meter.load.seconds < 0.05
+    assert "the speed probe 250.0 ms before, 500.0 ms after" in meter.load.summary()
