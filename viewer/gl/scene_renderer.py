@@ -13,8 +13,9 @@ Lines (ray trees, the u, v, n frame, the window) and point markers are screen-sp
 quads, one instance per segment: 10 000 segments are one draw call, widths are
 framebuffer pixels times ``width_scale`` (the pixels per point of a HiDPI frame), dashes
 come from the distance along the segment in pixels, one dash unit a line width. A
-``see_through`` layer is drawn as RayTree does: first without depth test at alpha
-0.3, then solid with depth test, so rays behind objects show dimmed. Past
+``see_through`` layer is drawn as RayTree does, so rays behind objects show dimmed: its
+parts behind a surface at alpha 0.3 (a depth test that passes where the surface is
+nearer), then solid with the usual depth test. Past
 ``CACHED_SEGMENTS`` the layers are drawn so once into a texture (with their depth) when
 what they depend on has stood still for a frame, and composited from it until it moves.
 
@@ -155,6 +156,14 @@ void main() {
 }
 """
 
+#: The see-through pass's shader: the same, but it never discards (a fragment it does not
+#: cover blends in with alpha 0). A shader that may discard is depth-tested after it runs,
+#: one that never does before, so llvmpipe drops the fragments the test rejects (the parts
+#: in front of every surface, which the solid pass draws) without shading them: 10,000
+#: segments with the camera turning went from +143-145 to +113-121 ms of a viewer frame.
+HIDDEN_LINE_FS = LINE_FS.replace("    if (cover <= 0.0) discard;\n", "")
+assert HIDDEN_LINE_FS != LINE_FS
+
 
 def _set(prog: moderngl.Program, **uniforms) -> None:
     """Set the uniforms the compiler kept (unused ones are optimised away); arrays as f4 bytes."""
@@ -198,6 +207,7 @@ class SceneRenderer:
         self.mesh_prog = self._mesh_program(0)
         self.image_prog = ctx.program(vertex_shader=IMAGE_VS, fragment_shader=IMAGE_FS)
         self.line_prog = ctx.program(vertex_shader=LINE_VS, fragment_shader=LINE_FS)
+        self.hidden_line_prog = ctx.program(vertex_shader=LINE_VS, fragment_shader=HIDDEN_LINE_FS)
         self.line_corners = ctx.buffer(np.array([0, -1, 0, 1, 1, -1, 1, 1], "f4").tobytes())
         self.layer_prog = ctx.program(vertex_shader=LAYER_VS, fragment_shader=LAYER_FS)
         self.layer_quad = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], "f4").tobytes())
@@ -331,10 +341,11 @@ class SceneRenderer:
             if layer is not None:
                 self._release(layer)
             buffer = self.ctx.buffer(data, dynamic=True)
-            vao = self.ctx.vertex_array(self.line_prog, [
+            vaos = [self.ctx.vertex_array(prog, [
                 (self.line_corners, "2f", "in_corner"),
                 (buffer, "3f 3f 4f 1f 1f/i", "in_start", "in_end", "in_color", "in_dash", "in_width")])
-            layer = self.lines[name] = {"buffer": buffer, "vao": vao}
+                for prog in (self.line_prog, self.hidden_line_prog)]
+            layer = self.lines[name] = {"buffer": buffer, "vao": vaos[0], "hidden_vao": vaos[1]}
         else:
             layer["buffer"].write(data)
         layer.update(count=len(rows), see_through=see_through)
@@ -354,7 +365,7 @@ class SceneRenderer:
         fbo.color_mask = (True,) * 4
         view, proj = np.asarray(view, np.float64), np.asarray(proj, np.float64)
         eye = -view[:3, :3].T @ view[:3, 3]
-        for prog in (self.mesh_prog, self.image_prog, self.line_prog):
+        for prog in (self.mesh_prog, self.image_prog, self.line_prog, self.hidden_line_prog):
             _set(prog, view=_matrix(view), proj=_matrix(proj), viewport_size=(float(viewport[2]), float(viewport[3])))
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         ctx.enable_only(moderngl.DEPTH_TEST | moderngl.BLEND)
@@ -447,18 +458,26 @@ class SceneRenderer:
             self._overlay_cache = None
 
     def _draw_overlays(self, width_scale: float) -> None:
-        """Each layer: if see-through, once with no depth test at alpha 0.3; then solid."""
-        ctx, prog = self.ctx, self.line_prog
-        _set(prog, depth_bias=LINE_DEPTH_BIAS, width_scale=float(width_scale))
-        for layer in self.lines.values():
-            passes = [(False, SEE_THROUGH_ALPHA)] if layer["see_through"] else []
-            for depth_test, alpha in passes + [(True, 1.0)]:
-                (ctx.enable if depth_test else ctx.disable)(moderngl.DEPTH_TEST)
-                ctx.fbo.depth_mask = depth_test
-                _set(prog, alpha_scale=alpha)
-                layer["vao"].render(moderngl.TRIANGLE_STRIP, vertices=4, instances=layer["count"])
+        """The see-through layers' parts behind a surface at alpha 0.3 (depth test GREATER,
+        nothing written: where a surface is nearer than the line), then every layer solid
+        with the depth test. A solid line covers its own parts in front of the surfaces, so
+        the picture is RayTree's, a dimmed line under each visible one, less the halo that
+        dimmed copy left at a visible line's antialiased edge."""
+        ctx = self.ctx
+        for prog in (self.line_prog, self.hidden_line_prog):
+            _set(prog, depth_bias=LINE_DEPTH_BIAS, width_scale=float(width_scale))
+        _set(self.hidden_line_prog, alpha_scale=SEE_THROUGH_ALPHA)
+        _set(self.line_prog, alpha_scale=1.0)
         ctx.enable(moderngl.DEPTH_TEST)
+        ctx.fbo.depth_mask = False
+        ctx.depth_func = ">"
+        for layer in self.lines.values():
+            if layer["see_through"]:
+                layer["hidden_vao"].render(moderngl.TRIANGLE_STRIP, vertices=4, instances=layer["count"])
+        ctx.depth_func = "<"
         ctx.fbo.depth_mask = True
+        for layer in self.lines.values():
+            layer["vao"].render(moderngl.TRIANGLE_STRIP, vertices=4, instances=layer["count"])
 
     # --- teardown --------------------------------------------------------------------
 
@@ -483,7 +502,7 @@ class SceneRenderer:
             self.lines.clear()
             self._release_overlay_cache()
             for obj in (self.line_corners, *self._mesh_progs.values(), self.image_prog, self.line_prog,
-                        self.layer_vao, self.layer_quad, self.layer_prog):
+                        self.hidden_line_prog, self.layer_vao, self.layer_quad, self.layer_prog):
                 obj.release()
             self._mesh_progs.clear()
             self.mesh_prog = None
