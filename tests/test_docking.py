@@ -328,3 +328,26 @@ def test_docked_panes_show_the_pane_fill_and_a_floating_pane_keeps_its_own(theme
         assert sky[int(y0 + 60), int(x0)], "no sky under the spot the floating pane covers"
         spot = target.read_rgb()[int(y0 + 60), int(x0)].astype(int)   # inside it, below its text
         assert np.abs(spot - fill).max() <= 12, f"the floating pane shows {spot} over the sky, not its fill {fill}"
+
+
+def test_the_how_to_strip_sits_above_the_3d_view_and_goes_in_projector_mode():
+    """The 3D pane's how-to has a line of its own over the view (no 3D label lands on it);
+    the projector mode shows no how-to, and the view takes the line back."""
+    from viewer.app import SCENE_HINTS, hint_strip, layout_for
+    from viewer.arrangement import bar_height
+
+    assert hint_strip(1.5) == bar_height(1.5) and hint_strip(1.5, hint=False) == 0.0
+    with docked_viewer() as (target, viewer):
+        frames(target, viewer)
+        with_hint = viewer.layout.scene
+        assert with_hint == layout_for(1600, 900).scene
+        x, y, w, h = window_rect("scene")
+        assert with_hint[1] == y + 2 * bar_height(1.0) and with_hint[3] == h - 2 * bar_height(1.0)
+        rgb = target.read_rgb()
+        strip = rgb[int(y + bar_height(1.0)) + 2:int(with_hint[1]) - 2, int(x) + 8:int(x + w) - 8]
+        assert (np.abs(strip.astype(int) - strip[0, -1]).max(axis=2) > 40).any()    # the hint's letters
+        viewer.state.set_projector(True)
+        frames(target, viewer)
+        scale = viewer.state.font_scale
+        assert viewer.layout.scene == layout_for(1600, 900, scale, hint=False).scene
+    assert all(len(a) > len(b) for a, b in zip(SCENE_HINTS, SCENE_HINTS[1:]))      # longest first

@@ -35,6 +35,11 @@ ANY_POPUP = imgui.PopupFlags_.any_popup_id | imgui.PopupFlags_.any_popup_level
 PANES = ("scene", "image", "tree", "inspector", "lesson")
 SCENE_FLAGS = (imgui.WindowFlags_.no_scrollbar | imgui.WindowFlags_.no_scroll_with_mouse
                | imgui.WindowFlags_.no_background)       # the 3D view covers it: no fill under it
+#: The 3D pane's how-to, on a strip of one line above the view (so no 3D label lands on
+#: it): the longest that fits the pane's width; none in projector mode or a pane alone.
+SCENE_HINTS = ("3D scene: drag to orbit, right-drag to pan, wheel to zoom; V: view from the eye",
+               "drag: orbit, right-drag: pan, wheel: zoom, V: the eye's view",
+               "drag: orbit, right-drag: pan, wheel: zoom", "drag to orbit")
 MIN_AREA = (160.0, 100.0)  # points under the menu bar below which no pane is drawn (ImGui needs room)
 TARGET_STEP = 64           # pixels: the 3D view's framebuffer is a whole number of these
 
@@ -63,26 +68,34 @@ NONE = (0, 0, 0, 0)
 
 
 def layout_for(width: float, height: float, text_scale: float = 1.0, scene_only: bool = False,
-               lesson: bool = False, arrangement: Arrangement | None = None, hidden=()) -> Layout:
+               lesson: bool = False, arrangement: Arrangement | None = None, hidden=(), hint: bool = True) -> Layout:
     """Where the panes are, under the menu bar: as ``arrangement`` (default:
     :func:`viewer.arrangement.default`, the right-hand column widening with the text) puts
-    them, or, ``scene_only``, the 3D view alone over the whole window under the menu bar."""
+    them, or, ``scene_only``, the 3D view alone over the whole window under the menu bar.
+    ``hint``: the 3D view begins under the how-to strip (not in projector mode)."""
     top = bar_height(text_scale)
     if scene_only:
-        return Layout(scene=(0, top, width, height - top), image=NONE, controls=NONE, inspector=NONE, diagram=NONE)
+        strip = hint_strip(text_scale, hint)
+        return Layout(scene=(0, top + strip, width, max(height - top - strip, 0.0)), image=NONE, controls=NONE,
+                      inspector=NONE, diagram=NONE)
     shown = tuple(p for p in panes_of(lesson) if p not in hidden)
     arrangement = completed(arrangement or default(width, height, text_scale, lesson), shown, (),
                             width, height, text_scale)
-    return _layout_of(arrangement, (0.0, top, float(width), height - top), text_scale)
+    return _layout_of(arrangement, (0.0, top, float(width), height - top), text_scale, hint)
 
 
-def _layout_of(arrangement: Arrangement, area, text_scale: float) -> Layout:
+def hint_strip(text_scale: float, hint: bool = True) -> float:
+    """The how-to strip's height above the 3D view: a line of text, as tall as a tab bar."""
+    return bar_height(text_scale) if hint else 0.0
+
+
+def _layout_of(arrangement: Arrangement, area, text_scale: float, hint: bool = True) -> Layout:
     """The panes' rectangles where ``arrangement`` (every pane in it shown) puts them in
-    ``area``; the 3D view is its pane's rectangle under the tab."""
+    ``area``; the 3D view is its pane's rectangle under the tab and the how-to strip."""
     at = rects(arrangement, area)
     x, y, w, h = at.get("scene", NONE)
-    tab = bar_height(text_scale)
-    scene = (x, y + tab, w, max(h - tab, 0.0)) if w > 0 else NONE
+    top = bar_height(text_scale) + hint_strip(text_scale, hint)
+    scene = (x, y + top, w, max(h - top, 0.0)) if w > 0 else NONE
     return Layout(scene=scene, image=at.get("image", NONE), controls=at.get("controls", NONE),
                   inspector=at.get("inspector", NONE), diagram=at.get("tree", NONE), lesson=at.get("lesson", NONE))
 
@@ -188,7 +201,7 @@ class Viewer:
             return self._keys()
         menus.menu_bar(state, self.lesson is not None)
         if state.scene_only:                         # key 3: the 3D pane alone
-            self.layout = layout_for(*size, state.font_scale, scene_only=True)
+            self.layout = layout_for(*size, state.font_scale, scene_only=True, hint=not state.projector)
             self._draw_pane("scene", self.layout.scene)
         else:
             self._docked(size)
@@ -214,7 +227,7 @@ class Viewer:
         # The default follows the window and the text; the teacher's is built once and then ImGui's.
         key = (state.panes.revision, shown, arrangement if chosen is None else None)
         self.docking.dock_space(arrangement, area, key)
-        self.layout = _layout_of(arrangement, area, state.font_scale)
+        self.layout = _layout_of(arrangement, area, state.font_scale, hint=not state.projector)
         for pane in shown:
             self.docking.place(pane)                 # a floating pane: its rectangle, after a build
             self._draw_pane(pane, None)
@@ -329,6 +342,8 @@ class Viewer:
             flags |= imgui.WindowFlags_.no_title_bar | imgui.WindowFlags_.no_bring_to_front_on_focus
         panels.begin_panel(self.state, "scene", rect, flags=flags)
         imgui.pop_style_var()
+        if self.pane is None and not self.state.projector:   # alone (a slide) or projected: no how-to
+            self._scene_hint()
         origin, avail = imgui.get_cursor_screen_pos(), imgui.get_content_region_avail()
         x, y, w, h = origin.x, origin.y, max(avail.x, 1.0), max(avail.y, 1.0)
         self.layout.scene = (x, y, w, h)             # the view as drawn (the arrangement's, docked)
@@ -353,12 +368,19 @@ class Viewer:
         tree_panels.scene_labels(self.state, labels, self.view, self.proj, (x, y, w, h))
         if self.lesson is not None:                  # lessons: the step's labels and pointers
             lesson_panel.annotations(self.lesson, self.view, self.proj, (x, y, w, h))
-        if self.pane is None and not self.state.projector:   # alone (a slide) or projected: no how-to
-            imgui.set_cursor_screen_pos((x + 8, y + 6))
-            imgui.push_text_wrap_pos(w - 8)          # wraps in a narrow pane or with large text
-            imgui.text_disabled("3D scene: drag to orbit, right-drag to pan, wheel to zoom; V: view from the eye")
-            imgui.pop_text_wrap_pos()
         imgui.end()
+
+    def _scene_hint(self) -> None:
+        """The how-to strip above the 3D view: the longest of SCENE_HINTS that fits on its
+        one line (none in a very narrow pane); the view begins under it, where
+        :func:`layout_for` puts it."""
+        top, width = imgui.get_cursor_pos().y, imgui.get_content_region_avail().x
+        strip = hint_strip(self.state.font_scale)
+        text = next((t for t in SCENE_HINTS if imgui.calc_text_size(t).x <= width - 16), None)
+        if text is not None:
+            imgui.set_cursor_pos((8.0, top + (strip - imgui.get_text_line_height()) / 2))
+            imgui.text_disabled(text)
+        imgui.set_cursor_pos((0.0, top + strip))
 
     def _image_pane(self, rect) -> None:
         state = self.state

@@ -68,9 +68,12 @@ def scene_labels(state, labels, view, proj, rect) -> None:
     points = np.array([label.position for label in labels], dtype=np.float64)
     xy, _, visible = project(points, view, proj, rect)
     draw = imgui.get_window_draw_list()
+    x, y, w, h = rect
     for label, (px, py), ok in zip(labels, xy, visible):
-        if ok:
-            backed_text(draw, (px + 6, py - imgui.get_text_line_height() - 2), _u32(label.color), label.text)
+        if ok:                                  # above and right of its point, kept inside the view
+            width = imgui.calc_text_size(label.text).x
+            at = (max(x + 2, min(px + 6, x + w - width - 3)), max(y + 2, py - imgui.get_text_line_height() - 2))
+            backed_text(draw, at, _u32(label.color), label.text)
 
 
 # ---- the inspector -----------------------------------------------------------------------
