@@ -307,12 +307,14 @@ def test_docked_panes_show_the_pane_fill_and_a_floating_pane_keeps_its_own(theme
     still hides it behind its fill."""
     from viewer.app import pane_fill, panes_of
     from viewer.arrangement import completed
+    from viewer.panels import is_docked
 
     with docked_viewer() as (target, viewer):
         viewer.state.theme = theme
         viewer.state.wait_image(60)
         frames(target, viewer)
         fill = np.round(255 * np.array(pane_fill(theme)[:3]))
+        assert all(is_docked(p) for p in panes_of(False))    # so none of them drew a background
         x, y, w, h = window_rect("tree")                       # an empty stretch of the docked diagram pane
         spot = target.read_rgb()[int(y + h - 12), int(x + w / 2)]
         assert np.abs(spot - fill).max() <= 1, f"docked pane shows {spot}, the fill is {fill}"
@@ -324,7 +326,7 @@ def test_docked_panes_show_the_pane_fill_and_a_floating_pane_keeps_its_own(theme
         floating = (x0 - 150, y0, 300.0, 200.0)
         viewer.state.panes.load(Arrangement(arrangement.root, (("tree", floating),)))
         frames(target, viewer, 6)
-        assert window_rect("tree") == floating
+        assert window_rect("tree") == floating and not is_docked("tree")
         assert sky[int(y0 + 60), int(x0)], "no sky under the spot the floating pane covers"
         spot = target.read_rgb()[int(y0 + 60), int(x0)].astype(int)   # inside it, below its text
         assert np.abs(spot - fill).max() <= 12, f"the floating pane shows {spot} over the sky, not its fill {fill}"
@@ -346,6 +348,11 @@ def test_the_how_to_strip_sits_above_the_3d_view_and_goes_in_projector_mode():
         rgb = target.read_rgb()
         strip = rgb[int(y + bar_height(1.0)) + 2:int(with_hint[1]) - 2, int(x) + 8:int(x + w) - 8]
         assert (np.abs(strip.astype(int) - strip[0, -1]).max(axis=2) > 40).any()    # the hint's letters
+        viewer.state.toggle_scene_only()                    # key 3: the 3D pane alone, the strip on top
+        frames(target, viewer)
+        assert viewer.layout.scene == layout_for(1600, 900, scene_only=True).scene
+        assert viewer.layout.scene[1] == 2 * bar_height(1.0)  # right under the menu bar and the strip
+        viewer.state.toggle_scene_only()
         viewer.state.set_projector(True)
         frames(target, viewer)
         scale = viewer.state.font_scale

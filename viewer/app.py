@@ -202,7 +202,8 @@ class Viewer:
         menus.menu_bar(state, self.lesson is not None)
         if state.scene_only:                         # key 3: the 3D pane alone
             self.layout = layout_for(*size, state.font_scale, scene_only=True, hint=not state.projector)
-            self._draw_pane("scene", self.layout.scene)
+            top = bar_height(state.font_scale)
+            self._draw_pane("scene", (0.0, top, size[0], size[1] - top))   # its window: the how-to strip, the view
         else:
             self._docked(size)
         self._draw_scene_under(height)
