@@ -21,8 +21,8 @@ BUSY_LOAD_PER_CORE = 0.25
 #: A stretch is flagged as slowed when its speed probe (the same small piece of work, timed
 #: before and after it) took this many times the fastest probe of the run: on a virtual
 #: machine the host can slow the guest with no steal time and no other process showing
-#: (on this project's machine the headline once ran at 81-88 ms for a stretch of minutes,
-#: 57 ms before and after, with 0% taken by others).
+#: (on this project's machine three full runs within an hour gave headline medians of 81,
+#: 88 and 57 ms, each with 0% taken by others).
 SLOW_PROBE = 1.2
 
 

@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 
 import numpy as np
@@ -38,6 +39,30 @@ def wake_threads(scene, seconds: float = WAKE_SECONDS) -> None:
     start = time.perf_counter()
     while time.perf_counter() - start < seconds:
         tracer.render(small)
+
+
+#: The speed probe timed before and after each part of a run (machine.LoadMeter): the
+#: fastest of PROBE_RENDERS renders of the default scene at PROBE_SIZE on all the kernel's
+#: threads, after they are woken (about 5.7 ms each on this project's 2-core machine).
+PROBE_SIZE, PROBE_RENDERS = (160, 120), 5
+
+
+@functools.cache
+def _probe_scene():
+    return tracer.load_scene().with_settings(width=PROBE_SIZE[0], height=PROBE_SIZE[1])
+
+
+def speed_probe() -> float:
+    """Seconds of the probe's fastest render: a slowed stretch slows every one of them, a
+    core that comes back late only some."""
+    small = _probe_scene()
+    wake_threads(small)
+    times = []
+    for _ in range(PROBE_RENDERS):
+        start = time.perf_counter()
+        tracer.render(small)
+        times.append(time.perf_counter() - start)
+    return min(times)
 
 
 def headline(scene, repeats: int) -> dict:

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks import plots
-from benchmarks.peers import WAKE_SECONDS
+from benchmarks.peers import PROBE_RENDERS, PROBE_SIZE, WAKE_SECONDS
 
 
 def _s(seconds: float) -> str:
@@ -33,10 +33,14 @@ def _stretches(r: dict) -> tuple:
             ("precision", r["precision_load"]), ("casting", r["casting_load"]), ("scaling", r["scaling_load"]))
 
 
+def _probes(r: dict) -> list[float]:
+    """Every speed probe of the run (machine.LoadMeter), in seconds."""
+    return [t for _, l in (*_stretches(r), ("the run", r["load"])) if l.probe for t in l.probe]
+
+
 def fastest_probe(r: dict) -> float | None:
-    """The fastest speed probe of the run (machine.LoadMeter), or None if none was timed."""
-    probes = [t for _, l in (*_stretches(r), ("the run", r["load"])) if l.probe for t in l.probe]
-    return min(probes) if probes else None
+    """The fastest speed probe of the run, or None if none was timed."""
+    return min(_probes(r), default=None)
 
 
 def headline_slowed(r: dict) -> str:
@@ -61,10 +65,10 @@ def machine_section(r: dict) -> list[str]:
                   "numpy peer, measured alternately in the same run, carry the headline.", ""]
     best = fastest_probe(r)
     if best is not None:
-        slowest = max(t for _, l in (*stretches, ("the run", load)) if l.probe for t in l.probe)
         slowed = [(name, l.slowed(best)) for name, l in stretches if l.slowed(best)]
-        lines += [f"Speed probe (the default scene at 160×120, the fastest of 5 renders, timed before and after each "
-                  f"stretch): fastest {best * 1e3:.2f} ms, slowest {slowest * 1e3:.2f} ms in this run.", ""]
+        lines += [f"Speed probe (the default scene at {PROBE_SIZE[0]}×{PROBE_SIZE[1]}, the fastest of {PROBE_RENDERS} "
+                  f"renders, timed before and after each stretch): fastest {best * 1e3:.2f} ms, slowest "
+                  f"{max(_probes(r)) * 1e3:.2f} ms in this run.", ""]
         if slowed:
             lines += ["> **Warning: the machine ran slower** during "
                       + ", ".join(f"{name} (the probe took {ratio:.2f}× its fastest)" for name, ratio in slowed)

@@ -54,20 +54,6 @@ class Config:
     live_seconds_640x480: float = 0.15
     extra: dict = field(default_factory=dict)
 
-    def probe(self) -> float:
-        """The speed probe timed before and after each stretch (machine.LoadMeter): the
-        fastest of 5 renders of the default scene at 160×120 on all the kernel's threads,
-        after they are woken (about 5 ms each on this project's 2-core machine). The
-        fastest: a slowed stretch slows every one of them, a late core only some."""
-        small = tracer.load_scene().with_settings(width=160, height=120)
-        peers.wake_threads(small)
-        times = []
-        for _ in range(5):
-            start = time.perf_counter()
-            tracer.render(small)
-            times.append(time.perf_counter() - start)
-        return min(times)
-
 
 def _scenes(size: tuple, knot_size: tuple) -> tuple:
     return (("whitted (default)", SCENES / "whitted.toml", *size), ("mirrors", SCENES / "mirrors.toml", *size),
@@ -97,7 +83,7 @@ def speed_against_error(config: Config, log) -> list[dict]:
     for name, path, width, height in config.scenes:
         scene = tracer.load_scene(path)
         base_depth = min(scene.render.max_depth, max(config.depths))
-        with LoadMeter(config.probe) as meter:
+        with LoadMeter(peers.speed_probe) as meter:
             tr = sweep.SceneTracer(scene, width, height)
             ref = sweep.reference(tr, config.reference_spp)
             settings = sweep.sweep_settings(base_depth, config.spps, config.depths, config.thresholds, config.cross,
@@ -124,7 +110,7 @@ def run(config: Config, out: Path, log=print) -> dict:
 
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    with LoadMeter(config.probe) as whole:
+    with LoadMeter(peers.speed_probe) as whole:
         log(f"raytree bench ({config.name}): machine and compile times")
         info = machine_info()
         compile_ = startup.compile_times(config.compile_cold)
@@ -133,7 +119,7 @@ def run(config: Config, out: Path, log=print) -> dict:
         default = tracer.load_scene()
         for kind in ("float64", "float32") if config.single else ("float64",):
             tracer.render(default.with_settings(width=4, height=3), precision=kind)  # compiled (or loaded) first
-        with LoadMeter(config.probe) as head_meter:
+        with LoadMeter(peers.speed_probe) as head_meter:
             headline_scene = default.with_settings(width=config.headline[0], height=config.headline[1],
                                                    samples_per_pixel=1, max_depth=5)
             parallel = startup.parallel_check(headline_scene, config.repeats)
@@ -141,7 +127,7 @@ def run(config: Config, out: Path, log=print) -> dict:
         log(f"  kernel {head['rays'] / head['kernel'].median / 1e6:.1f} Mrays/s, {head['ratio']:.1f}x the numpy peer")
         log("speed against error")
         sweeps = speed_against_error(config, log)
-        with LoadMeter(config.probe) as precision_meter:
+        with LoadMeter(peers.speed_probe) as precision_meter:
             single = None
             if config.single:
                 log("precision: float32 against float64")
@@ -149,10 +135,10 @@ def run(config: Config, out: Path, log=print) -> dict:
                           "hard_cases": precision.run_hard_cases()}
                 log(f"  float32 {single['headline']['speedup']:.2f}x as fast as float64 on the headline image")
         log("ray casting against the peers")
-        with LoadMeter(config.probe) as cast_meter:
+        with LoadMeter(peers.speed_probe) as cast_meter:
             casts = cast_cases(config)
         log("scaling")
-        with LoadMeter(config.probe) as scale_meter:
+        with LoadMeter(peers.speed_probe) as scale_meter:
             scales = scaling.run_scaling(config)
     results = {"config": config, "machine": info, "compile": compile_, "parallel": parallel, "headline": head,
                "headline_load": head_meter.load, "sweeps": sweeps, "precision": single,
