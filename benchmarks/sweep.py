@@ -52,7 +52,7 @@ class SceneTracer:
 
     def __init__(self, scene, width: int, height: int):
         self.scene = scene.with_settings(width=width, height=height)
-        self.pixels = tracing.all_pixels(width, height)
+        self.pixels, self.rows = tracing.tiled_pixels(width, height)   # as tracer.render traces them
         self._geometry, self._pack_seconds = {}, {}
         self.geometry("float64")
         self.pack_seconds = self._pack_seconds["float64"]    # the mesh's hierarchy built included
@@ -76,7 +76,7 @@ class SceneTracer:
     def render(self, setting: Setting) -> tuple[np.ndarray, int, float]:
         packed = self.packed_for(setting)
         start = time.perf_counter()
-        sums, counts = tracing.render_pixels(packed, self.pixels, 0, setting.spp)
+        sums, counts = tracing.render_pixels(packed, self.pixels, 0, setting.spp, self.rows)
         seconds = time.perf_counter() - start
         h, w = self.scene.image.height, self.scene.image.width
         return sums.reshape(h, w, 3) / setting.spp, int(counts.sum()), seconds

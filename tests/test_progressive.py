@@ -44,11 +44,11 @@ class Calls:
         self.hook = hook
         monkeypatch.setattr(tracing, "render_pixels", self)
 
-    def __call__(self, packed, pixels, s0, s1):
+    def __call__(self, packed, pixels, s0, s1, rows=None):
         if self.hook is not None:
             self.hook(self, pixels, s0, s1)
         self.calls.append((np.array(pixels, copy=True), s0, s1, time.perf_counter()))
-        result = self.real(packed, pixels, s0, s1)
+        result = self.real(packed, pixels, s0, s1, rows)
         self.durations.append(time.perf_counter() - self.calls[-1][3])
         return result
 

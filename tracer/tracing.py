@@ -7,6 +7,7 @@ disk); that is announced on stderr instead of passing in silence.
 
 from __future__ import annotations
 
+import functools
 import sys
 import threading
 import time
@@ -106,21 +107,33 @@ STACK_BYTES = 256 * 2**20
 
 
 def chunk_count(max_depth: int = 0) -> int:
-    import numba  # noqa: PLC0415
-    threads = numba.get_num_threads()
+    """Chunks of the image kernel's loop: 32 a thread, fewer for deep stacks, and a
+    multiple of the threads (the kernel deals them out so thread t gets every t-th)."""
+    threads = _threads()
     per_chunk = kernel().stack_for(max_depth).nbytes
-    return max(threads, min(32 * threads, STACK_BYTES // per_chunk))
+    return threads * max(1, min(32, STACK_BYTES // per_chunk // threads))
 
 
-def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int) -> tuple[np.ndarray, np.ndarray]:
+def _threads() -> int:
+    import numba  # noqa: PLC0415
+    return numba.get_num_threads()
+
+
+def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int,
+                  rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Sums of samples s0..s1−1 for each (i, j) row of ``pixels``; and rays by kind.
 
     The building block of whole images and of progressive passes (any pixel set,
     any sample range), in the precision ``packed`` was made for. Releases the GIL while it runs.
+    Pixel k's sums are row k of the result, or row ``rows[k]`` (a permutation of
+    0..n−1: pixels traced in one order, written in another).
     """
     precision = precision_of(packed)
     k = kernel(precision)
     pixels = np.ascontiguousarray(pixels, dtype=np.int64).reshape(-1, 2)
+    rows = np.arange(len(pixels)) if rows is None else np.ascontiguousarray(rows, dtype=np.int64)
+    if rows.shape != (len(pixels),):
+        raise ValueError(f"rows must give one row for each of the {len(pixels)} pixels, got shape {rows.shape}")
     out = np.empty((len(pixels), 3))          # the kernel writes every row
     max_depth = int(packed.ip[L.IP_MAX_DEPTH])
     chunks = chunk_count(max_depth)
@@ -128,8 +141,8 @@ def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int) -> tuple
     counts = np.zeros((chunks, 7), np.int64)  # rays by kind (4), then the unused recording counters
     what = "image" if precision == "float64" else f"{precision} image"
     if what not in _compiled:
-        _announce_compile(what, lambda: k.render_pixels(packed, pixels[:0], 0, 0, out[:0], stacks, counts))
-    k.render_pixels(packed, pixels, s0, s1, out, stacks, counts)
+        _announce_compile(what, lambda: k.render_pixels(packed, pixels[:0], 0, 0, out[:0], rows[:0], stacks, counts, 1))
+    k.render_pixels(packed, pixels, s0, s1, out, rows, stacks, counts, _threads())
     return out, counts[:, :4].sum(axis=0)
 
 
@@ -138,6 +151,28 @@ def all_pixels(width: int, height: int) -> np.ndarray:
     pixels = np.empty((height, width, 2), np.int64)
     pixels[..., 0], pixels[..., 1] = np.arange(width), np.arange(height)[:, None]
     return pixels.reshape(-1, 2)
+
+
+#: The tiles :func:`tiled_pixels` orders pixels by: 8 × 8, one of the kernel's runs.
+TILE = 8
+
+
+@functools.lru_cache(maxsize=4)
+def tiled_pixels(width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every (i, j) of the image tile by tile (TILE × TILE, row by row within each, the
+    tiles row by row; those at the right and bottom edges cut short), and each one's
+    number row by row (j·width + i: the row :func:`render_pixels` writes it to).
+    Neighbouring rays meet the same nodes of a mesh's hierarchy: traced a tile at a
+    time, those nodes are still in cache (the knot scene ~10% faster than row by row).
+
+    Kept for the last few sizes and shared between calls: not to be modified (they are
+    left writeable, as the kernel is compiled for writeable arrays)."""
+    up = lambda n: -(-n // TILE) * TILE  # noqa: E731
+    grid = np.full((up(height), up(width)), -1, np.int64)
+    grid[:height, :width] = np.arange(width * height).reshape(height, width)
+    order = grid.reshape(up(height) // TILE, TILE, up(width) // TILE, TILE).transpose(0, 2, 1, 3).ravel()
+    order = order[order >= 0]
+    return np.stack([order % width, order // width], axis=1), order
 
 
 def render(scene: Scene, progress=None, offset_scale: float | None = None,
@@ -160,9 +195,8 @@ def render(scene: Scene, progress=None, offset_scale: float | None = None,
     bands = []
     for j0 in range(0, height, band):
         j1 = min(height, j0 + band)
-        pixels = all_pixels(width, j1 - j0)
-        pixels[:, 1] += j0
-        out, c = render_pixels(packed, pixels, 0, spp)
+        pixels, rows = tiled_pixels(width, j1 - j0)
+        out, c = render_pixels(packed, pixels + (0, j0) if j0 else pixels, 0, spp, rows)
         bands.append(out.reshape(j1 - j0, width, 3))
         counts.add(c)
         if progress is not None:

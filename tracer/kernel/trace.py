@@ -219,26 +219,35 @@ def trace_pixel(packed, i, j, s0, s1, stack, nodes, shadows, rc, record, counts)
     return r, g, b
 
 
-#: Pixels in a run: neighbours follow similar paths, which the branch predictor likes.
+#: Pixels in a run: neighbours follow similar paths, which the branch predictor likes
+#: (and a run of one 8 × 8 tile, tracing.tiled_pixels, keeps a mesh's nodes in cache).
 _RUN = 64
 
 
 @njit(parallel=True, **OPTIONS)
-def render_pixels(packed, pixels, s0, s1, out, stacks, counts):
-    """Trace samples s0..s1−1 of each (i, j) in ``pixels`` into ``out`` (sums).
+def render_pixels(packed, pixels, s0, s1, out, rows, stacks, counts, threads):
+    """Trace samples s0..s1−1 of each (i, j) in ``pixels`` into ``out`` (sums): pixel
+    k's into row ``rows[k]`` of it.
 
     The pixels go in runs of _RUN neighbours, dealt out round-robin over
-    ``len(stacks)`` chunks, so each thread gets sky and objects alike; chunk c
-    uses ``stacks[c]`` and adds its rays by kind to ``counts[c]``. Nothing is
-    allocated here (see vec.OPTIONS).
+    ``len(stacks)`` chunks; chunk c uses ``stacks[c]`` and adds its rays by kind to
+    ``counts[c]``. prange hands each of the ``threads`` threads a block of consecutive
+    loop indices, so the index is turned into a chunk such that thread t gets the
+    chunks ≡ t (mod threads), and so the runs ≡ t: neighbouring runs go to different
+    threads, whatever the pixels' order, and each gets sky and objects alike (chunks a
+    multiple of threads, as tracing.chunk_count makes them; else chunk = index). Nothing
+    is allocated here (see vec.OPTIONS).
     """
     chunks = stacks.shape[0]
     n = pixels.shape[0]
     nodes = stacks[0, :0, :0]
-    for c in prange(chunks):
+    per_thread = chunks // threads if threads > 0 and chunks % threads == 0 else chunks
+    for q in prange(chunks):
+        c = (q % per_thread) * (chunks // per_thread) + q // per_thread
         rc = counts[c, 4:]
         for start in range(c * _RUN, n, chunks * _RUN):
             for idx in range(start, min(start + _RUN, n)):
                 rgb = trace_pixel(packed, pixels[idx, 0], pixels[idx, 1], s0, s1, stacks[c], nodes, nodes,
                                   rc, False, counts[c])
-                out[idx, 0], out[idx, 1], out[idx, 2] = rgb[0], rgb[1], rgb[2]
+                row = rows[idx]
+                out[row, 0], out[row, 1], out[row, 2] = rgb[0], rgb[1], rgb[2]

@@ -1,0 +1,75 @@
+"""The order the image kernel traces pixels in changes nothing in the image.
+
+``tracer.render`` traces tile by tile (``tracing.tiled_pixels``: neighbouring rays
+share a mesh's hierarchy nodes in cache) and writes each pixel's sums to its
+row-major place; the kernel deals runs of pixels out to threads by an interleave.
+Each pixel is traced alone, so every order, thread count and chunking must give the
+same image to the bit.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numba
+import numpy as np
+import pytest
+
+import tracer
+from tracer import tracing
+from tracer.pack import pack
+
+SCENES = Path(__file__).resolve().parents[1] / "assets" / "scenes"
+
+
+@pytest.mark.parametrize("width, height", [(1, 1), (13, 9), (64, 48), (17, 8), (8, 17)])
+def test_tiles_cover_every_pixel_once_a_tile_at_a_time(width, height):
+    pixels, rows = tracing.tiled_pixels(width, height)
+    assert np.array_equal(tracing.all_pixels(width, height)[rows], pixels)   # rows name the pixels
+    assert sorted(rows.tolist()) == list(range(width * height))              # each once
+    tile = (pixels[:, 1] // tracing.TILE) * width + pixels[:, 0] // tracing.TILE
+    changes = np.count_nonzero(np.diff(tile))
+    across, down = -(-width // tracing.TILE), -(-height // tracing.TILE)
+    assert changes == across * down - 1                                      # one stretch per tile
+
+
+@pytest.mark.parametrize("name, depth", [("knot.toml", 1), ("whitted.toml", 5)])
+def test_tiled_render_equals_row_by_row(name, depth):
+    scene = tracer.load_scene(SCENES / name).with_settings(width=37, height=21, max_depth=depth)
+    packed = pack(scene)
+    by_rows, counts_rows = tracing.render_pixels(packed, tracing.all_pixels(37, 21), 0, 1)
+    pixels, rows = tracing.tiled_pixels(37, 21)
+    tiled, counts_tiled = tracing.render_pixels(packed, pixels, 0, 1, rows)
+    assert np.array_equal(tiled, by_rows)
+    assert np.array_equal(counts_tiled, counts_rows)
+    assert np.array_equal(tracer.render(scene).image, by_rows.reshape(21, 37, 3))
+    reversed_order = np.arange(37 * 21)[::-1]
+    backwards, _ = tracing.render_pixels(packed, tracing.all_pixels(37, 21)[::-1], 0, 1, reversed_order)
+    assert np.array_equal(backwards, by_rows)
+
+
+def test_thread_count_changes_nothing():
+    scene = tracer.load_scene(SCENES / "whitted.toml").with_settings(width=40, height=30)
+    threads = numba.get_num_threads()
+    try:
+        images = []
+        for n in sorted({1, threads}):
+            numba.set_num_threads(n)
+            assert tracing.chunk_count(5) % n == 0
+            images.append(tracer.render(scene).image)
+    finally:
+        numba.set_num_threads(threads)
+    assert all(np.array_equal(image, images[0]) for image in images)
+
+
+def test_chunks_are_a_multiple_of_the_threads_at_every_depth():
+    threads = numba.get_num_threads()
+    for depth in (0, 5, 64, 10_000, 1_000_000):
+        chunks = tracing.chunk_count(depth)
+        assert chunks >= threads and chunks % threads == 0
+
+
+def test_rows_must_match_the_pixels():
+    packed = pack(tracer.load_scene().with_settings(width=4, height=3))
+    with pytest.raises(ValueError, match="one row for each of the 12 pixels"):
+        tracing.render_pixels(packed, tracing.all_pixels(4, 3), 0, 1, np.arange(11))
