@@ -201,6 +201,28 @@ def test_line_from_behind_the_observer_is_clipped_not_lost(target):
                                   [(255, 0, 255)] * 2)
 
 
+@pytest.mark.parametrize("dash", [SOLID, DASHED])
+def test_line_passing_close_by_the_observer_is_drawn_whole(target, dash):
+    """The world's y axis seen from a lesson's eye, 0.71 in front of it: its ends project far
+    above and below the view. With llvmpipe's own noperspective interpolation every fragment
+    of it came out uncovered: the line was missing, and (drawn without discard) it hid what
+    lay behind it."""
+    from viewer.orbit import look_at, perspective
+
+    eye = np.array([0.0, 2.0856, -0.7139])
+    view = look_at(eye, eye + np.array([0.0, -0.371, 0.928]), (0.0, 1.0, 0.0))
+    proj = perspective(27.4, SIZE[0] / SIZE[1], 0.05, 100.0)
+    with scene_renderer(target) as renderer:
+        renderer.set_lines("axis", LineSet.of([[0.0, 0.0, 0.0]], [[0.0, 2.39, 0.0]], (0.0, 1.0, 0.0, 1.0), "y", dash, 2.5))
+        target.fbo.use()
+        renderer.draw((0, 0, *SIZE), view, proj, BACKGROUND)
+        rgb = target.read_rgb().astype(int)
+    green = (rgb[..., 1] > 200) & (rgb[..., 0] < 100)
+    rows = green.any(axis=1)
+    assert rows.mean() > (0.99 if dash == SOLID else 0.5)         # from the top of the view to the bottom
+    assert np.abs(np.nonzero(green)[1] - SIZE[0] / 2).max() <= 3  # down its middle
+
+
 @pytest.mark.parametrize("dash", [DASHED, DOTTED])
 def test_dashes_leave_gaps(target, dash):
     with scene_renderer(target) as renderer:
@@ -258,7 +280,8 @@ def test_ten_thousand_segments_in_one_draw_call_then_from_the_cache(target, monk
             instanced.append([k["instances"] for k in calls if "instances" in k])
             pictures.append(rgb)
     print(f"\n10,000 segments: {elapsed * 1000:.1f} ms per draw from the cache (llvmpipe, {SIZE[0]}x{SIZE[1]})")
-    assert instanced == [[n], [n], []]                            # one call for them all, then none
+    solid = int((lines.dash == SOLID).sum())
+    assert instanced == [[solid, n - solid], [solid, n - solid], []]   # solid lines, the others; then none
     assert (np.abs(pictures[2] - pictures[0]).max(axis=2) > 4).sum() <= 3
     assert (np.abs(rgb - BG).sum(axis=2) > 0).mean() > 0.2      # the lines cover the frame
 
@@ -313,6 +336,50 @@ def test_cached_lines_look_as_drawn_ones_and_follow_every_change(target, monkeyp
         off = (np.abs(drawn - cached).max(axis=2) > 4).sum()     # a depth tie may fall the other way
         assert off <= 3, f"{off} pixels of the cached lines are not the drawn ones"
     assert (np.abs(pictures["drawn"][0] - pictures["drawn"][2]).max(axis=2) > 8).any() == (change != "nothing")
+
+
+def test_a_moving_view_over_many_lines_is_a_draft_until_it_stands_still(target, monkeypatch):
+    """With ``draft_when_moving`` (the window's setting) a frame whose camera or lines just
+    changed is drawn at 1/DRAFT_SCALE and scaled up: the same picture, softer; the next
+    frame, nothing having moved, is the exact one. Without it (snapshots) every frame is."""
+    from viewer.gl import scene_renderer as module
+
+    monkeypatch.setattr(module, "CACHED_SEGMENTS", 100)
+    rng = np.random.default_rng(5)
+    scene, rays, reflected = many_lines_over_the_default_scene(rng, 400)
+    orbit = OrbitCamera((0, 0, 0), 1.0, 200.0, 35.0)
+    orbit.fit(*scene_extent(scene), aspect=SIZE[0] / SIZE[1])
+    pictures, sizes = {}, []
+    for draft in (False, True):
+        with scene_renderer(target) as renderer:
+            renderer.draft_when_moving = draft
+            renderer.set_scene(scene)
+            renderer.set_lines("rays", rays, see_through=True)
+            renderer.set_lines("reflected", reflected)
+            original = renderer._draw_scene
+            monkeypatch.setattr(renderer, "_draw_scene", lambda viewport, *a, **k: (sizes.append(viewport[2:]),
+                                                                                    original(viewport, *a, **k)))
+            moving, *_ = draw(target, renderer, orbit)
+            still, *_ = draw(target, renderer, orbit)
+            background, *_ = draw(target, renderer, orbit, viewport=(0, 0, *SIZE))   # no change: exact
+            pictures[draft] = moving, still
+            renderer.set_lines("reflected", None)                 # an edit moves it too
+            edited, *_ = draw(target, renderer, orbit)
+            pictures[draft] += (edited,)
+            renderer.set_lines("rays", None)
+            bare, *_ = draw(target, renderer, orbit)
+    half = (-(-SIZE[0] // module.DRAFT_SCALE), -(-SIZE[1] // module.DRAFT_SCALE))
+    assert sizes == [SIZE, SIZE, SIZE, SIZE, SIZE, half, SIZE, SIZE, half, SIZE]
+    exact_moving, exact_still, exact_edited = pictures[False]
+    draft_moving, draft_still, draft_edited = pictures[True]
+    assert np.array_equal(draft_still, exact_still)               # standing still: the exact picture
+    diff = np.abs(draft_moving - exact_moving).max(axis=2)
+    assert (diff > 4).mean() > 0.01                               # softer: not the exact picture ...
+    assert np.abs(draft_moving.mean(axis=(0, 1)) - exact_moving.mean(axis=(0, 1))).max() < 3   # ... but the same one
+    ink = [np.abs(p - bare).sum() for p in (exact_moving, draft_moving)]
+    assert 0.8 < ink[1] / ink[0] < 1.25                           # the lines as wide and bright, if softer
+    assert not np.array_equal(draft_edited, exact_edited)
+    assert np.abs(draft_edited.mean(axis=(0, 1)) - exact_edited.mean(axis=(0, 1))).max() < 3
 
 
 def test_points_and_release(target):

@@ -76,6 +76,7 @@ def test_a_frame_never_waits_for_a_tree_and_shows_it_once_traced(monkeypatch, wh
             monkeypatch.setattr("viewer.jobs.trace_pixel", held)
             target.draw_frame(viewer.frame)
             empty = target.read_rgb()
+            assert viewer.renderer.draft_when_moving         # a window: many lines drawn lighter while moving
             state.select_pixel((30, 20))
             held.wait_entered((30, 20))
             for _ in range(3):

@@ -176,6 +176,7 @@ class Viewer:
         if ctx is not self._ctx:                     # a new context: everything is drawn anew
             self._release_scene_target()
             self._ctx, self.renderer, self._drawn = ctx, SceneRenderer(ctx), {}
+            self.renderer.draft_when_moving = self.timing    # a window, not a snapshot: lighter lines while moving
         self._fbo = fbo
         state.poll()                                 # trees traced meanwhile, a changed file
         if self.lesson is not None:                  # lessons: animation, ray highlight, live task check

@@ -17,7 +17,10 @@ come from the distance along the segment in pixels, one dash unit a line width. 
 parts behind a surface at alpha 0.3 (a depth test that passes where the surface is
 nearer), then solid with the usual depth test. Past
 ``CACHED_SEGMENTS`` the layers are drawn so once into a texture (with their depth) when
-what they depend on has stood still for a frame, and composited from it until it moves.
+what they depend on has stood still for a frame, and composited from it until it moves;
+while it moves (a student dragging the view) the whole view is drawn at 1/DRAFT_SCALE of
+the pane's resolution and scaled up (with ``draft_when_moving``, as the window has it;
+snapshots draw each frame whole), as ParaView reduces its image while the camera turns.
 
 Matrices are numpy 4×4 in column-vector form (``viewer.orbit``). ``draw`` leaves
 blending on and depth test and culling off, as ``ImGuiRenderer`` expects.
@@ -43,6 +46,10 @@ POINT = 4                        # the line shader's fifth pattern: a zero-lengt
 #: nothing they depend on changes (the camera, the layers, the surfaces hiding them): on
 #: llvmpipe 10,000 long segments cost ~130 ms a frame drawn, ~4 ms composited.
 CACHED_SEGMENTS = 2000
+#: While such layers move, the view is drawn at 1/DRAFT_SCALE of the resolution on each
+#: axis (lines as wide in the frame's pixels) and scaled up: llvmpipe rasterises about half
+#: the lines' blocks. The picture is whole again the first frame everything stands still.
+DRAFT_SCALE = 2
 
 MESH_VS = """#version 330
 uniform mat4 view; uniform mat4 proj;
@@ -105,16 +112,21 @@ void main() {                                        // the cached lines, premul
     gl_FragDepth = texelFetch(layer_depth, texel, 0).r;
 }
 """
+DRAFT_FS = """#version 330
+uniform sampler2D layer; uniform ivec2 origin; uniform vec2 size;
+out vec4 f_color;
+void main() { f_color = texture(layer, (gl_FragCoord.xy - vec2(origin)) / size); }   // the draft, scaled up
+"""
 LINE_VS = """#version 330
 uniform mat4 view; uniform mat4 proj; uniform vec2 viewport_size; uniform float depth_bias; uniform float width_scale;
 in vec2 in_corner;                                   // (0 start | 1 end, −1 | +1 side)
 in vec3 in_start; in vec3 in_end; in vec4 in_color; in float in_dash; in float in_width;
-out vec4 v_color; noperspective out vec2 v_pos; flat out float v_len; flat out float v_half; flat out int v_dash;
+out vec4 v_color; out vec3 v_pos_w; flat out float v_len; flat out float v_half; flat out int v_dash;
 void main() {
     vec4 a = proj * view * vec4(in_start, 1.0), b = proj * view * vec4(in_end, 1.0);
     float da = a.z + a.w, db = b.z + b.w;            // > 0 in front of the near plane
     v_color = in_color; v_dash = int(in_dash + 0.5); v_half = 0.5 * in_width * width_scale;
-    if (da < 0.0 && db < 0.0) { gl_Position = vec4(0.0, 0.0, 2.0, 1.0); v_len = 0.0; v_pos = vec2(0.0); return; }
+    if (da < 0.0 && db < 0.0) { gl_Position = vec4(0.0, 0.0, 2.0, 1.0); v_len = 0.0; v_pos_w = vec3(0.0, 0.0, 1.0); return; }
     if (da < 0.0) a = mix(a, b, da / (da - db));
     if (db < 0.0) b = mix(b, a, db / (db - da));
     vec2 sa = (a.xy / a.w * 0.5 + 0.5) * viewport_size, sb = (b.xy / b.w * 0.5 + 0.5) * viewport_size;
@@ -125,15 +137,21 @@ void main() {
     vec4 p = at_end ? b : a;
     vec2 s = (at_end ? sb + dir * reach : sa - dir * reach) + nrm * in_corner.y * reach;
     gl_Position = vec4((s / viewport_size * 2.0 - 1.0) * p.w, p.z - depth_bias * p.w, p.w);
-    v_pos = vec2(at_end ? len + reach : -reach, in_corner.y * reach); v_len = len;
+    // v_pos (pixels along and across the line) is to vary linearly on the screen. Passed as
+    // (v_pos·w, w) and divided back, perspective-correct interpolation gives exactly that:
+    // llvmpipe's own noperspective interpolation gave garbage for a line passing close by
+    // the observer (every fragment uncovered, the line missing).
+    v_pos_w = vec3(vec2(at_end ? len + reach : -reach, in_corner.y * reach) * p.w, p.w); v_len = len;
 }
 """
 LINE_FS = """#version 330
 uniform float alpha_scale;
-in vec4 v_color; noperspective in vec2 v_pos; flat in float v_len; flat in float v_half; flat in int v_dash;
+in vec4 v_color; in vec3 v_pos_w; flat in float v_len; flat in float v_half; flat in int v_dash;
 out vec4 f_color;
+vec2 v_pos;
 float dot_at(float s, float centre, float r) { return clamp(r + 0.5 - length(vec2(s - centre, v_pos.y)), 0.0, 1.0); }
 void main() {
+    v_pos = v_pos_w.xy / v_pos_w.z;
     float s = v_pos.x, u = max(2.0 * v_half, 1.5);   // u: the pattern unit, one line width
     float cover = clamp(v_half + 0.5 - abs(v_pos.y), 0.0, 1.0)
                 * clamp(v_half + 0.5 - max(-s, s - v_len), 0.0, 1.0);   // sides and square caps
@@ -156,13 +174,16 @@ void main() {
 }
 """
 
-#: The see-through pass's shader: the same, but it never discards (a fragment it does not
-#: cover blends in with alpha 0). A shader that may discard is depth-tested after it runs,
-#: one that never does before, so llvmpipe drops the fragments the test rejects (the parts
-#: in front of every surface, which the solid pass draws) without shading them: 10,000
-#: segments with the camera turning went from +143-145 to +113-121 ms of a viewer frame.
-HIDDEN_LINE_FS = LINE_FS.replace("    if (cover <= 0.0) discard;\n", "")
-assert HIDDEN_LINE_FS != LINE_FS
+#: The same, but it never discards (a fragment it does not cover blends in with alpha 0).
+#: A shader that may discard is depth-tested after it runs, one that never does before, so
+#: llvmpipe drops the fragments the test rejects without shading them. It draws every
+#: see-through pass (10,000 segments, the camera turning: +143-145 -> +113-121 ms of a
+#: viewer frame) and the solid lines: every fragment of a solid line's quad has some
+#: coverage (the quad ends where coverage reaches 0), so only dashes, dots and discs need
+#: the discarding shader.
+PLAIN_LINE_FS = LINE_FS.replace("    if (cover <= 0.0) discard;\n", "")
+assert PLAIN_LINE_FS != LINE_FS
+SOLID = 0                        # the line shader's first pattern
 
 
 def _set(prog: moderngl.Program, **uniforms) -> None:
@@ -207,11 +228,15 @@ class SceneRenderer:
         self.mesh_prog = self._mesh_program(0)
         self.image_prog = ctx.program(vertex_shader=IMAGE_VS, fragment_shader=IMAGE_FS)
         self.line_prog = ctx.program(vertex_shader=LINE_VS, fragment_shader=LINE_FS)
-        self.hidden_line_prog = ctx.program(vertex_shader=LINE_VS, fragment_shader=HIDDEN_LINE_FS)
+        self.plain_line_prog = ctx.program(vertex_shader=LINE_VS, fragment_shader=PLAIN_LINE_FS)
         self.line_corners = ctx.buffer(np.array([0, -1, 0, 1, 1, -1, 1, 1], "f4").tobytes())
         self.layer_prog = ctx.program(vertex_shader=LAYER_VS, fragment_shader=LAYER_FS)
         self.layer_quad = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], "f4").tobytes())
         self.layer_vao = ctx.vertex_array(self.layer_prog, [(self.layer_quad, "2f", "in_corner")])
+        self.draft_prog = ctx.program(vertex_shader=LAYER_VS, fragment_shader=DRAFT_FS)
+        self.draft_vao = ctx.vertex_array(self.draft_prog, [(self.layer_quad, "2f", "in_corner")])
+        self.draft_when_moving = False        # the window's choice; snapshots draw every frame whole
+        self._draft: dict | None = None       # the moving layers' framebuffer and textures
         self.overlay_revision = 0             # goes up with anything the cached lines depend on
         self._overlay_cache: dict | None = None   # framebuffer, textures, and the key it was drawn for
         self._last_overlay_key = None          # what the last frame's lines depended on
@@ -329,26 +354,31 @@ class SceneRenderer:
         self._upload(name, np.hstack([p, p, colors, POINT * column, size_px * column]) if len(p) else None, see_through)
 
     def _upload(self, name: str, rows: np.ndarray | None, see_through: bool) -> None:
-        """One instance per row: start 3, end 3, RGBA 4, pattern 1, width 1 (floats)."""
+        """One instance per row: start 3, end 3, RGBA 4, pattern 1, width 1 (floats). The
+        solid rows and the others go in two buffers, drawn by the shader that never
+        discards and by the one that does."""
         self.overlay_revision += 1
-        layer = self.lines.get(name)
+        if name in self.lines:
+            self._release_layer(self.lines.pop(name))
         if rows is None:
-            if layer is not None:
-                self._release(self.lines.pop(name))
             return
-        data = rows.astype("f4").tobytes()
-        if layer is None or layer["buffer"].size < len(data):
-            if layer is not None:
-                self._release(layer)
-            buffer = self.ctx.buffer(data, dynamic=True)
+        solid = rows[:, 10] == SOLID
+        groups = []
+        for part, discards in ((rows[solid], False), (rows[~solid], True)):
+            if not len(part):
+                continue
+            buffer = self.ctx.buffer(part.astype("f4").tobytes())
             vaos = [self.ctx.vertex_array(prog, [
                 (self.line_corners, "2f", "in_corner"),
                 (buffer, "3f 3f 4f 1f 1f/i", "in_start", "in_end", "in_color", "in_dash", "in_width")])
-                for prog in (self.line_prog, self.hidden_line_prog)]
-            layer = self.lines[name] = {"buffer": buffer, "vao": vaos[0], "hidden_vao": vaos[1]}
-        else:
-            layer["buffer"].write(data)
-        layer.update(count=len(rows), see_through=see_through)
+                for prog in ((self.plain_line_prog, self.line_prog) if discards else (self.plain_line_prog,))]
+            groups.append({"buffer": buffer, "count": len(part), "hidden_vao": vaos[0], "vao": vaos[-1]})
+        self.lines[name] = {"groups": groups, "count": len(rows), "see_through": see_through}
+
+    def _release_layer(self, layer: dict) -> None:
+        for group in layer["groups"]:
+            for obj in {id(v): v for v in group.values() if hasattr(v, "release")}.values():
+                obj.release()
 
     # --- drawing ---------------------------------------------------------------------
 
@@ -356,16 +386,30 @@ class SceneRenderer:
         """Draw into the bound framebuffer, only inside ``viewport`` = (x, y, w, h) in GL pixels
         (bottom-left origin); ``background`` None keeps the colour there (depth is cleared).
         Line widths and marker sizes are multiplied by ``width_scale`` (pixels per point)."""
-        ctx, fbo = self.ctx, self.ctx.fbo
+        fbo = self.ctx.fbo
         saved = fbo.viewport, fbo.scissor
         viewport = tuple(int(v) for v in viewport)
+        view, proj = np.asarray(view, np.float64), np.asarray(proj, np.float64)
+        key = (view.tobytes(), proj.tobytes(), viewport[2:], float(width_scale), self.overlay_revision)
+        many = sum(layer["count"] for layer in self.lines.values()) > CACHED_SEGMENTS
+        still = key in (self._last_overlay_key, self._overlay_cache and self._overlay_cache["key"])
+        self._last_overlay_key = key
+        if many and not still and self.draft_when_moving and background is not None:
+            self._draw_draft(viewport, view, proj, background, width_scale)   # moving: lighter, until it stands still
+        else:
+            self._draw_scene(viewport, view, proj, background, width_scale, "cached" if many and still else "drawn", key)
+        fbo.viewport, fbo.scissor = saved
+
+    def _draw_scene(self, viewport, view, proj, background, width_scale: float, lines: str, key=None) -> None:
+        """:meth:`draw`'s work in the bound framebuffer; the line layers ``lines`` = "drawn"
+        or "cached" (composited from a texture drawn for ``key``)."""
+        ctx, fbo = self.ctx, self.ctx.fbo
         fbo.viewport = fbo.scissor = viewport
         fbo.color_mask = (background is not None,) * 4
         fbo.clear(*(background or (0, 0, 0, 0)), depth=1.0, viewport=viewport)
         fbo.color_mask = (True,) * 4
-        view, proj = np.asarray(view, np.float64), np.asarray(proj, np.float64)
         eye = -view[:3, :3].T @ view[:3, 3]
-        for prog in (self.mesh_prog, self.image_prog, self.line_prog, self.hidden_line_prog):
+        for prog in (self.mesh_prog, self.image_prog, self.line_prog, self.plain_line_prog):
             _set(prog, view=_matrix(view), proj=_matrix(proj), viewport_size=(float(viewport[2]), float(viewport[3])))
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         ctx.enable_only(moderngl.DEPTH_TEST | moderngl.BLEND)
@@ -374,14 +418,10 @@ class SceneRenderer:
             if not mesh["translucent"]:
                 self._draw_mesh(mesh)
         self._draw_window_image()
-        key = (view.tobytes(), proj.tobytes(), viewport[2:], float(width_scale), self.overlay_revision)
-        if sum(layer["count"] for layer in self.lines.values()) <= CACHED_SEGMENTS:
-            self._draw_overlays(width_scale)
-        elif key in (self._last_overlay_key, self._overlay_cache and self._overlay_cache["key"]):
+        if lines == "cached":
             self._composite_overlays(viewport, key, width_scale)     # still for a frame: cache, reuse
         else:
-            self._draw_overlays(width_scale)      # moving (the camera, an edit): drawing is cheaper
-        self._last_overlay_key = key
+            self._draw_overlays(width_scale)
         # Glass last, far to near, without writing depth: back faces, then front faces.
         glass = sorted((m for m in self.meshes if m["translucent"]), key=lambda m: -np.linalg.norm(m["center"] - eye))
         fbo.depth_mask = False
@@ -393,7 +433,30 @@ class SceneRenderer:
         ctx.cull_face = "back"
         ctx.disable(moderngl.CULL_FACE | moderngl.DEPTH_TEST)
         fbo.depth_mask = True
-        fbo.viewport, fbo.scissor = saved
+
+    def _draw_draft(self, viewport, view, proj, background, width_scale: float) -> None:
+        """While the camera moves over many lines: the whole view drawn at 1/DRAFT_SCALE of
+        ``viewport``'s size (lines as wide, in the frame's pixels) and scaled up into it."""
+        ctx, fbo = self.ctx, self.ctx.fbo
+        x, y, w, h = viewport
+        size = (max(1, -(-w // DRAFT_SCALE)), max(1, -(-h // DRAFT_SCALE)))
+        draft = self._draft
+        if draft is None or draft["size"] != size:
+            self._release_draft()
+            color, depth = ctx.texture(size, 4), ctx.depth_renderbuffer(size)
+            color.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            color.repeat_x = color.repeat_y = False
+            draft = self._draft = {"size": size, "color": color, "depth": depth,
+                                   "fbo": ctx.framebuffer(color_attachments=[color], depth_attachment=depth)}
+        draft["fbo"].use()
+        self._draw_scene((0, 0, *size), view, proj, background, width_scale * size[0] / w, "drawn")
+        fbo.use()
+        fbo.viewport = fbo.scissor = viewport
+        draft["color"].use(0)
+        _set(self.draft_prog, layer=0, origin=(x, y), size=(float(w), float(h)))
+        ctx.disable(moderngl.BLEND)
+        self.draft_vao.render(moderngl.TRIANGLE_STRIP)
+        ctx.enable(moderngl.BLEND)
 
     def _set_lights(self, eye) -> None:
         pos, rgb = np.zeros((max(1, len(self.lights)), 3)), np.zeros((max(1, len(self.lights)), 3))
@@ -428,17 +491,7 @@ class SceneRenderer:
             cache = self._overlay_cache = {"size": (w, h), "color": color, "depth": depth, "key": None,
                                            "fbo": ctx.framebuffer(color_attachments=[color], depth_attachment=depth)}
         if cache["key"] != key:
-            cache["fbo"].use()
-            cache["fbo"].clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-            cache["fbo"].color_mask = (False,) * 4       # the surfaces that hide lines: depth only
-            for mesh in self.meshes:
-                if not mesh["translucent"]:
-                    self._draw_mesh(mesh)
-            self._draw_window_image()
-            cache["fbo"].color_mask = (True,) * 4
-            ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)
-            self._draw_overlays(width_scale)
-            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+            self._draw_offscreen(cache["fbo"], width_scale)
             cache["key"] = key
             fbo.use()
             fbo.viewport = fbo.scissor = viewport
@@ -450,6 +503,29 @@ class SceneRenderer:
         self.layer_vao.render(moderngl.TRIANGLE_STRIP)
         ctx.depth_func = "<"
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+
+    def _draw_offscreen(self, target: moderngl.Framebuffer, width_scale: float) -> None:
+        """Into ``target`` (cleared): the opaque surfaces' depth, then the line layers over
+        it, premultiplied (straight-alpha sources blended as SRC_ALPHA on colour and ONE on
+        alpha add up to that)."""
+        ctx = self.ctx
+        target.use()
+        target.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        target.color_mask = (False,) * 4                 # the surfaces that hide lines: depth only
+        for mesh in self.meshes:
+            if not mesh["translucent"]:
+                self._draw_mesh(mesh)
+        self._draw_window_image()
+        target.color_mask = (True,) * 4
+        ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)
+        self._draw_overlays(width_scale)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+
+    def _release_draft(self) -> None:
+        if self._draft is not None:
+            for name in ("fbo", "color", "depth"):
+                self._draft[name].release()
+            self._draft = None
 
     def _release_overlay_cache(self) -> None:
         if self._overlay_cache is not None:
@@ -464,20 +540,23 @@ class SceneRenderer:
         the picture is RayTree's, a dimmed line under each visible one, less the halo that
         dimmed copy left at a visible line's antialiased edge."""
         ctx = self.ctx
-        for prog in (self.line_prog, self.hidden_line_prog):
+        for prog in (self.line_prog, self.plain_line_prog):
             _set(prog, depth_bias=LINE_DEPTH_BIAS, width_scale=float(width_scale))
-        _set(self.hidden_line_prog, alpha_scale=SEE_THROUGH_ALPHA)
         _set(self.line_prog, alpha_scale=1.0)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.fbo.depth_mask = False
         ctx.depth_func = ">"
+        _set(self.plain_line_prog, alpha_scale=SEE_THROUGH_ALPHA)
         for layer in self.lines.values():
             if layer["see_through"]:
-                layer["hidden_vao"].render(moderngl.TRIANGLE_STRIP, vertices=4, instances=layer["count"])
+                for group in layer["groups"]:
+                    group["hidden_vao"].render(moderngl.TRIANGLE_STRIP, vertices=4, instances=group["count"])
         ctx.depth_func = "<"
         ctx.fbo.depth_mask = True
+        _set(self.plain_line_prog, alpha_scale=1.0)
         for layer in self.lines.values():
-            layer["vao"].render(moderngl.TRIANGLE_STRIP, vertices=4, instances=layer["count"])
+            for group in layer["groups"]:
+                group["vao"].render(moderngl.TRIANGLE_STRIP, vertices=4, instances=group["count"])
 
     # --- teardown --------------------------------------------------------------------
 
@@ -497,12 +576,14 @@ class SceneRenderer:
         if self.mesh_prog is not None:
             self._release_meshes()
             self.clear_window_image()
-            for entry in self.lines.values():
-                self._release(entry)
+            for layer in self.lines.values():
+                self._release_layer(layer)
             self.lines.clear()
             self._release_overlay_cache()
+            self._release_draft()
             for obj in (self.line_corners, *self._mesh_progs.values(), self.image_prog, self.line_prog,
-                        self.hidden_line_prog, self.layer_vao, self.layer_quad, self.layer_prog):
+                        self.plain_line_prog, self.layer_vao, self.draft_vao, self.layer_quad, self.layer_prog,
+                        self.draft_prog):
                 obj.release()
             self._mesh_progs.clear()
             self.mesh_prog = None
