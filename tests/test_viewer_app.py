@@ -234,3 +234,15 @@ def test_number_fields_drop_decimals_for_large_coordinates_so_they_fit():
     far = tracer.load_scene(tracer.loader.ASSETS / "scenes" / "far-away.toml")
     for v in far.camera.vrp:      # "100002.0": 8 characters, as "9999.000" (which fits)
         assert len(number_format(far.camera.vrp) % v) <= len("-9999.000")
+
+
+def test_a_wide_tree_opens_at_its_root(tmp_path):
+    """A deep glass tree is thousands of points wide, its root in the middle: the diagram
+    opens scrolled to the root (the primary ray's node), not at a blank left edge."""
+    with gl_target((64, 64)):
+        pass
+    deep = tracer.load_scene(ROOT / "assets" / "scenes" / "glass.toml").with_settings(max_depth=44, min_contribution=0.0)
+    shot = take_snapshot(deep, tmp_path / "deep.png", (1600, 900), pixel=(120, 160))
+    rays = sum(1 for _ in shot.tree.walk())
+    assert rays > 2000                                     # wide: far more leaves than the pane holds
+    assert colour_count(shot.rgb, layout_for(1600, 900).diagram, PRIMARY) > 20
