@@ -153,6 +153,15 @@ def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
     return r, g, b
 
 
+#: The ray tracer as a function of its own (a pixel's recorded tree calls it) and, for the
+#: image kernel's runs of pixels (trace_run), inlined: a compiled call that passes the
+#: scene tuple moves ~180 arguments, ~70 ns, once per primary ray. trace_run is called
+#: once per run of _RUN pixels, and inlining the tracer there, not in the parallel loop,
+#: leaves the first compile as it was (inlined into the loop it took 27 to 52 s); the
+#: Whitted image 10-12% faster, the knot 11%.
+_trace_ray_inlined = inline(trace_ray.py_func)
+
+
 @inline
 def _nearest(packed, o, d, skip):
     """The closest hit over all objects but ``skip`` (slide 14); ties go to the earlier object."""
@@ -206,11 +215,8 @@ def primary_ray(packed, i, j, m):
 @inline
 def trace_pixel(packed, i, j, s0, s1, stack, nodes, shadows, rc, record, counts):
     """Σ over samples s0..s1−1 of pixel (i, j) of I(primary ray); the caller divides.
-
-    Inlined in the image kernel: a compiled call that passes the scene tuple moves ~170
-    arguments, ~70 ns, once per pixel here and once more into trace_ray; the one into
-    trace_ray is kept (inlining it too saved another 10% of a Whitted image, but doubled
-    the first compile, 27 to 52 s)."""
+    A pixel's recorded tree (tracing.record_pixel); the image kernel's runs of pixels are
+    :func:`trace_run`."""
     r, g, b = 0.0, 0.0, 0.0
     for m in range(s0, s1):
         o, d = primary_ray(packed, i, j, m)
@@ -222,6 +228,23 @@ def trace_pixel(packed, i, j, s0, s1, stack, nodes, shadows, rc, record, counts)
 #: Pixels in a run: neighbours follow similar paths, which the branch predictor likes
 #: (and a run of one 8 × 8 tile, tracing.tiled_pixels, keeps a mesh's nodes in cache).
 _RUN = 64
+
+
+@jit
+def trace_run(packed, pixels, lo, hi, s0, s1, out, rows, stack, counts, rc):
+    """Samples s0..s1−1 of pixels lo..hi−1 of ``pixels`` into ``out`` (sums, pixel k's in
+    row ``rows[k]``): one run of the image kernel, in one call, the tracer inlined in it
+    (what :func:`trace_pixel` does for one pixel, without recording)."""
+    nodes = stack[:0, :0]
+    for idx in range(lo, hi):
+        i, j = pixels[idx, 0], pixels[idx, 1]
+        r, g, b = 0.0, 0.0, 0.0
+        for m in range(s0, s1):
+            o, d = primary_ray(packed, i, j, m)
+            c = _trace_ray_inlined(packed, o, d, stack, nodes, nodes, rc, False, counts, m)
+            r, g, b = r + c[0], g + c[1], b + c[2]
+        row = rows[idx]
+        out[row, 0], out[row, 1], out[row, 2] = r, g, b
 
 
 @njit(parallel=True, **OPTIONS)
@@ -246,8 +269,4 @@ def render_pixels(packed, pixels, s0, s1, out, rows, stacks, counts, threads):
         c = (q % per_thread) * (chunks // per_thread) + q // per_thread
         rc = counts[c, 4:]
         for start in range(c * _RUN, n, chunks * _RUN):
-            for idx in range(start, min(start + _RUN, n)):
-                rgb = trace_pixel(packed, pixels[idx, 0], pixels[idx, 1], s0, s1, stacks[c], nodes, nodes,
-                                  rc, False, counts[c])
-                row = rows[idx]
-                out[row, 0], out[row, 1], out[row, 2] = rgb[0], rgb[1], rgb[2]
+            trace_run(packed, pixels, start, min(start + _RUN, n), s0, s1, out, rows, stacks[c], counts[c], rc)
