@@ -110,7 +110,9 @@ def shadow_transmittance(packed, o, d, t_light, early_exit, skip):
             continue
         count, first = crossings(packed, obj, o, d, t_light)
         if count > 0:
-            s *= packed.mat[obj, M_KT] ** float(count)
+            kt = packed.mat[obj, M_KT]
+            for _ in range(count):                 # kt once per crossing: pow() took 5% of a Whitted image
+                s *= kt
             if first < t_block:
                 blocker, t_block = obj, first
             if s == 0.0 and early_exit:
