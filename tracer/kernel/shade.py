@@ -90,6 +90,17 @@ def phong_power(x, n):
     return result
 
 
+@jit
+def per_crossing(kt, count):
+    """kt once per crossing, kt^count by multiplying: libm's pow() took 5% of a Whitted
+    image. A call of its own, so the inlined tracer around it keeps its shape (written
+    inline, the same loop slowed the knot's mesh walks 8-15%)."""
+    s = 1.0
+    for _ in range(count):
+        s *= kt
+    return s
+
+
 @inline
 def shadow_transmittance(packed, o, d, t_light, early_exit, skip):
     """Sₗ: the product of kt over every surface the shadow ray crosses before the light.
@@ -110,9 +121,7 @@ def shadow_transmittance(packed, o, d, t_light, early_exit, skip):
             continue
         count, first = crossings(packed, obj, o, d, t_light)
         if count > 0:
-            kt = packed.mat[obj, M_KT]
-            for _ in range(count):                 # kt once per crossing: pow() took 5% of a Whitted image
-                s *= kt
+            s *= per_crossing(packed.mat[obj, M_KT], count)
             if first < t_block:
                 blocker, t_block = obj, first
             if s == 0.0 and early_exit:
