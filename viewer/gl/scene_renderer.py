@@ -448,6 +448,9 @@ class SceneRenderer:
             color.repeat_x = color.repeat_y = False
             draft = self._draft = {"size": size, "color": color, "depth": depth,
                                    "fbo": ctx.framebuffer(color_attachments=[color], depth_attachment=depth)}
+        fbo.color_mask = (False,) * 4                    # the frame's depth cleared, as draw promises
+        fbo.clear(depth=1.0, viewport=viewport)
+        fbo.color_mask = (True,) * 4
         draft["fbo"].use()
         self._draw_scene((0, 0, *size), view, proj, background, width_scale * size[0] / w, "drawn")
         fbo.use()
