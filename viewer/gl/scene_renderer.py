@@ -34,13 +34,14 @@ import numpy as np
 from tracer import shapes
 from tracer.scene import Scene
 from viewer.geometry import object_mesh, scene_extent
-from viewer.lines import LineSet
+from viewer.lines import SOLID, LineSet
 
 MAX_LIGHTS = 8
 SEE_THROUGH_ALPHA = 0.3          # RayTree's first, depth-test-free pass
 HEADLIGHT = 0.3                  # intensity of the light at the observer's eye
 LINE_DEPTH_BIAS = 2e-4           # NDC z pulled towards the viewer: rays ending on a surface stay whole
 POINT = 4                        # the line shader's fifth pattern: a zero-length segment drawn as a disc
+PATTERN = 10                     # the column of a line row (start 3, end 3, RGBA 4) that holds its pattern
 
 #: Line layers with more segments than this in all are drawn into a texture and reused while
 #: nothing they depend on changes (the camera, the layers, the surfaces hiding them): on
@@ -183,7 +184,6 @@ void main() {
 #: the discarding shader.
 PLAIN_LINE_FS = LINE_FS.replace("    if (cover <= 0.0) discard;\n", "")
 assert PLAIN_LINE_FS != LINE_FS
-SOLID = 0                        # the line shader's first pattern
 
 
 def _set(prog: moderngl.Program, **uniforms) -> None:
@@ -354,7 +354,7 @@ class SceneRenderer:
         self._upload(name, np.hstack([p, p, colors, POINT * column, size_px * column]) if len(p) else None, see_through)
 
     def _upload(self, name: str, rows: np.ndarray | None, see_through: bool) -> None:
-        """One instance per row: start 3, end 3, RGBA 4, pattern 1, width 1 (floats). The
+        """One instance per row: start 3, end 3, RGBA 4, pattern 1 (column PATTERN), width 1 (floats). The
         solid rows and the others go in two buffers, drawn by the shader that never
         discards and by the one that does."""
         self.overlay_revision += 1
@@ -362,7 +362,7 @@ class SceneRenderer:
             self._release_layer(self.lines.pop(name))
         if rows is None:
             return
-        solid = rows[:, 10] == SOLID
+        solid = rows[:, PATTERN] == SOLID
         groups = []
         for part, discards in ((rows[solid], False), (rows[~solid], True)):
             if not len(part):
@@ -377,8 +377,7 @@ class SceneRenderer:
 
     def _release_layer(self, layer: dict) -> None:
         for group in layer["groups"]:
-            for obj in {id(v): v for v in group.values() if hasattr(v, "release")}.values():
-                obj.release()
+            self._release(group)          # a solid group's two vaos are one: releasing twice is harmless
 
     # --- drawing ---------------------------------------------------------------------
 
@@ -442,12 +441,10 @@ class SceneRenderer:
         size = (max(1, -(-w // DRAFT_SCALE)), max(1, -(-h // DRAFT_SCALE)))
         draft = self._draft
         if draft is None or draft["size"] != size:
-            self._release_draft()
-            color, depth = ctx.texture(size, 4), ctx.depth_renderbuffer(size)
-            color.filter = (moderngl.LINEAR, moderngl.LINEAR)
-            color.repeat_x = color.repeat_y = False
-            draft = self._draft = {"size": size, "color": color, "depth": depth,
-                                   "fbo": ctx.framebuffer(color_attachments=[color], depth_attachment=depth)}
+            self._release(draft or {})
+            draft = self._draft = self._target(size, readable_depth=False)
+            draft["color"].filter = (moderngl.LINEAR, moderngl.LINEAR)
+            draft["color"].repeat_x = draft["color"].repeat_y = False
         fbo.color_mask = (False,) * 4                    # the frame's depth cleared, as draw promises
         fbo.clear(depth=1.0, viewport=viewport)
         fbo.color_mask = (True,) * 4
@@ -488,11 +485,8 @@ class SceneRenderer:
         x, y, w, h = viewport
         cache = self._overlay_cache
         if cache is None or cache["size"] != (w, h):
-            self._release_overlay_cache()
-            color, depth = ctx.texture((w, h), 4), ctx.depth_texture((w, h))
-            depth.compare_func = ""                     # read as a number, not a shadow test
-            cache = self._overlay_cache = {"size": (w, h), "color": color, "depth": depth, "key": None,
-                                           "fbo": ctx.framebuffer(color_attachments=[color], depth_attachment=depth)}
+            self._release(cache or {})
+            cache = self._overlay_cache = {**self._target((w, h), readable_depth=True), "key": None}
         if cache["key"] != key:
             self._draw_offscreen(cache["fbo"], width_scale)
             cache["key"] = key
@@ -524,17 +518,15 @@ class SceneRenderer:
         self._draw_overlays(width_scale)
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
 
-    def _release_draft(self) -> None:
-        if self._draft is not None:
-            for name in ("fbo", "color", "depth"):
-                self._draft[name].release()
-            self._draft = None
-
-    def _release_overlay_cache(self) -> None:
-        if self._overlay_cache is not None:
-            for name in ("fbo", "color", "depth"):
-                self._overlay_cache[name].release()
-            self._overlay_cache = None
+    def _target(self, size, readable_depth: bool) -> dict:
+        """An offscreen framebuffer of ``size``: an RGBA texture and a depth buffer, a texture
+        read back as numbers (``readable_depth``) or a renderbuffer."""
+        color = self.ctx.texture(size, 4)
+        depth = self.ctx.depth_texture(size) if readable_depth else self.ctx.depth_renderbuffer(size)
+        if readable_depth:
+            depth.compare_func = ""                     # read as a number, not a shadow test
+        return {"size": size, "color": color, "depth": depth,
+                "fbo": self.ctx.framebuffer(color_attachments=[color], depth_attachment=depth)}
 
     def _draw_overlays(self, width_scale: float) -> None:
         """The see-through layers' parts behind a surface at alpha 0.3 (depth test GREATER,
@@ -582,8 +574,9 @@ class SceneRenderer:
             for layer in self.lines.values():
                 self._release_layer(layer)
             self.lines.clear()
-            self._release_overlay_cache()
-            self._release_draft()
+            for target in (self._overlay_cache, self._draft):
+                self._release(target or {})
+            self._overlay_cache = self._draft = None
             for obj in (self.line_corners, *self._mesh_progs.values(), self.image_prog, self.line_prog,
                         self.plain_line_prog, self.layer_vao, self.draft_vao, self.layer_quad, self.layer_prog,
                         self.draft_prog):
