@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numba
 
+from tracer import inlining
+
 
 def _cache_dir() -> str:
     here = Path(__file__).parent
@@ -25,3 +27,4 @@ def _cache_dir() -> str:
 
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = _cache_dir()
+inlining.install()   # a quarter off the first compile (tracer.inlining)
