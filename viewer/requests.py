@@ -7,24 +7,40 @@ older one (it was running when the newer came) is dropped when taken, and counte
 
 from __future__ import annotations
 
+import threading
+import time
+from collections.abc import Callable
+
 from tracer import Scene, parse_scene, trace_pixel
 from viewer.jobs import primary_rays, trace_tree
 from viewer.worker import LatestWorker, Result
 
-
-def _load_ray_tree_kernel() -> None:
-    trace_pixel(parse_scene({"image": {"width": 2, "height": 2}}, "warm-up"), 0, 0)
+#: The longest the ray-tree kernel's warm-up waits for the first image before it loads anyway.
+WARM_UP_WAIT = 120.0
 
 
 class RayRequests:
-    def __init__(self):
+    def __init__(self, warm_up_after: Callable[[], bool] = lambda: True):
         self._worker = LatestWorker()
         self._wanted: dict[str, int] = {}        # kind -> ticket of the request whose answer counts
         self._primaries_asked: tuple | None = None
         self.dropped = 0                         # stale answers thrown away
+        self._closed = threading.Event()
         # The first click would otherwise wait for the ray-tree kernel to load (on a new
-        # machine: compile); the worker loads it before any tree.
-        self._worker.submit("warm-up", _load_ray_tree_kernel)
+        # machine: compile); the worker loads it before any tree, once ``warm_up_after()``.
+        self._worker.submit("warm-up", lambda: self._load_ray_tree_kernel(warm_up_after))
+
+    def _load_ray_tree_kernel(self, after: Callable[[], bool]) -> None:
+        """Load (on a new machine: compile) the ray-tree kernel once ``after()`` holds, or a
+        tree or rays are asked for (they need it now). numba compiles one function at a
+        time, and the viewer's first image waits for the image kernel: compiled first, the
+        ray-tree kernel held the first image back ~10 s (40 s instead of 29 on the 2-core
+        machine, from an empty cache)."""
+        deadline = time.monotonic() + WARM_UP_WAIT
+        while not after() and not self._wanted and time.monotonic() < deadline:
+            if self._closed.wait(0.05):
+                return
+        trace_pixel(parse_scene({"image": {"width": 2, "height": 2}}, "warm-up"), 0, 0)
 
     def ask_tree(self, scene: Scene, pixel: tuple[int, int], extent: float) -> None:
         self._wanted["tree"] = self._worker.submit("tree", lambda: trace_tree(scene, pixel, extent))
@@ -63,4 +79,5 @@ class RayRequests:
         return self._worker.wait_idle(timeout)
 
     def close(self) -> None:
+        self._closed.set()
         self._worker.close()

@@ -91,10 +91,15 @@ class ViewerState(FileMethods):
         self.center, self.radius = np.zeros(3), 1.0    # the scene's bounding sphere, set by _take
         self.progressive = ProgressiveRenderer()
         self.orbit = OrbitCamera((0, 0, 0), 10, DEFAULT_YAW, DEFAULT_PITCH)
-        self._requests = RayRequests()
+        self._requests = RayRequests(warm_up_after=self._image_kernel_loaded)
         self._files = FileJobs()
         self._watch = FileWatch()
         self._take(scene, remember=False, refit=True)
+
+    def _image_kernel_loaded(self) -> bool:
+        """The first image is up (its kernel compiled), or no image is on its way."""
+        p = self.progressive
+        return p.image_generation > 0 or p.progress.state not in ("starting", "running")
 
     # ---- the scene and its edits --------------------------------------------------------
 
