@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import inspect
 import textwrap
+import types
 
 #: Whether :func:`install` changed numba's inliner, or why not.
 installed: bool | str = "not yet"
@@ -68,8 +69,13 @@ def install() -> bool | str:
             installed = f"numba {_numba_version()}'s inline_ir differs from the one this rewrites"
             return installed
         source = source.replace(old, new)
-    namespace = dict(vars(inline_closurecall))
-    exec(compile(source, inline_closurecall.__file__, "exec"), namespace)  # noqa: S102 -- numba's own source, two edits
+    namespace: dict = {}
+    exec(compile(source, inline_closurecall.__file__, "exec"), vars(inline_closurecall).copy(), namespace)  # noqa: S102 -- numba's own source, two edits
+    rewritten = namespace["inline_ir"]
+    # the module's own globals, not a copy: names numba rebinds later are seen as numba sees them
+    inline_ir = types.FunctionType(rewritten.__code__, vars(inline_closurecall), "inline_ir",
+                                   rewritten.__defaults__, rewritten.__closure__)
+    inline_ir.__kwdefaults__, inline_ir.__doc__ = rewritten.__kwdefaults__, worker.inline_ir.__doc__
 
     def inline_function(self, caller_ir, block, i, function, arg_typs=None):
         """numba's, but the IR it builds for this call is not copied before use."""
@@ -77,7 +83,7 @@ def install() -> bool | str:
         return self.inline_ir(caller_ir, block, i, callee_ir, function.__code__.co_freevars,
                               arg_typs=arg_typs, fresh=True)
 
-    worker.inline_ir = namespace["inline_ir"]
+    worker.inline_ir = inline_ir
     worker.inline_function = inline_function
     installed = True
     return installed
