@@ -382,6 +382,39 @@ def test_a_moving_view_over_many_lines_is_a_draft_until_it_stands_still(target, 
     assert np.abs(draft_edited.mean(axis=(0, 1)) - exact_edited.mean(axis=(0, 1))).max() < 3
 
 
+def test_more_lines_still_make_a_coarser_draft(target, monkeypatch):
+    """Past COARSE_DRAFT_SEGMENTS the moving frame is drawn at 1/COARSE_DRAFT_SCALE, still
+    with every line as wide and bright; standing still, the exact picture again."""
+    from viewer.gl import scene_renderer as module
+
+    monkeypatch.setattr(module, "CACHED_SEGMENTS", 100)
+    monkeypatch.setattr(module, "COARSE_DRAFT_SEGMENTS", 300)
+    rng = np.random.default_rng(5)
+    scene, rays, reflected = many_lines_over_the_default_scene(rng, 400)
+    orbit = OrbitCamera((0, 0, 0), 1.0, 200.0, 35.0)
+    orbit.fit(*scene_extent(scene), aspect=SIZE[0] / SIZE[1])
+    sizes = []
+    with scene_renderer(target) as renderer:
+        renderer.set_scene(scene)
+        bare = draw(target, renderer, orbit)[0]
+        renderer.set_lines("rays", rays, see_through=True)
+        renderer.set_lines("reflected", reflected)
+        exact = draw(target, renderer, orbit)[0]
+        exact_still = draw(target, renderer, orbit)[0]
+        renderer.draft_when_moving = True
+        original = renderer._draw_scene
+        monkeypatch.setattr(renderer, "_draw_scene", lambda viewport, *a, **k: (sizes.append(viewport[2:]),
+                                                                                original(viewport, *a, **k)))
+        renderer.set_lines("reflected", reflected)             # the lines changed: a draft
+        coarse = draw(target, renderer, orbit)[0]
+        still = draw(target, renderer, orbit)[0]
+    third = (-(-SIZE[0] // module.COARSE_DRAFT_SCALE), -(-SIZE[1] // module.COARSE_DRAFT_SCALE))
+    assert sizes == [third, SIZE]
+    assert np.array_equal(still, exact_still)
+    ink = [np.abs(p - bare).sum() for p in (exact, coarse)]
+    assert 0.75 < ink[1] / ink[0] < 1.3
+
+
 def test_points_and_release(target):
     with scene_renderer(target) as renderer:
         renderer.set_points("lights", [[0.0, 0.0, 0.0], [1.0, 0.5, 0.0]], (1.0, 0.9, 0.3, 1.0), 14.0)

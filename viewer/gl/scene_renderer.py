@@ -19,8 +19,9 @@ nearer), then solid with the usual depth test. Past
 ``CACHED_SEGMENTS`` the layers are drawn so once into a texture (with their depth) when
 what they depend on has stood still for a frame, and composited from it until it moves;
 while it moves (a student dragging the view) the whole view is drawn at 1/DRAFT_SCALE of
-the pane's resolution and scaled up (with ``draft_when_moving``, as the window has it;
-snapshots draw each frame whole), as ParaView reduces its image while the camera turns.
+the pane's resolution (1/COARSE_DRAFT_SCALE past COARSE_DRAFT_SEGMENTS) and scaled up
+(with ``draft_when_moving``, as the window has it; snapshots draw each frame whole), as
+ParaView reduces its image while the camera turns.
 
 Matrices are numpy 4×4 in column-vector form (``viewer.orbit``). ``draw`` leaves
 blending on and depth test and culling off, as ``ImGuiRenderer`` expects.
@@ -51,6 +52,10 @@ CACHED_SEGMENTS = 2000
 #: axis (lines as wide in the frame's pixels) and scaled up: llvmpipe rasterises about half
 #: the lines' blocks. The picture is whole again the first frame everything stands still.
 DRAFT_SCALE = 2
+#: Past COARSE_DRAFT_SEGMENTS in all, at 1/COARSE_DRAFT_SCALE: 10,000 long segments still
+#: cost +53-64 ms of a moving frame at 1/2 on llvmpipe, +39-40 ms at 1/3 (a softer draft
+#: while the view turns, as ParaView coarsens its image more the more it has to draw).
+COARSE_DRAFT_SEGMENTS, COARSE_DRAFT_SCALE = 6000, 3
 
 MESH_VS = """#version 330
 uniform mat4 view; uniform mat4 proj;
@@ -390,11 +395,13 @@ class SceneRenderer:
         viewport = tuple(int(v) for v in viewport)
         view, proj = np.asarray(view, np.float64), np.asarray(proj, np.float64)
         key = (view.tobytes(), proj.tobytes(), viewport[2:], float(width_scale), self.overlay_revision)
-        many = sum(layer["count"] for layer in self.lines.values()) > CACHED_SEGMENTS
+        segments = sum(layer["count"] for layer in self.lines.values())
+        many = segments > CACHED_SEGMENTS
         still = key in (self._last_overlay_key, self._overlay_cache and self._overlay_cache["key"])
         self._last_overlay_key = key
         if many and not still and self.draft_when_moving and background is not None:
-            self._draw_draft(viewport, view, proj, background, width_scale)   # moving: lighter, until it stands still
+            scale = COARSE_DRAFT_SCALE if segments > COARSE_DRAFT_SEGMENTS else DRAFT_SCALE
+            self._draw_draft(viewport, view, proj, background, width_scale, scale)   # moving: lighter, until still
         else:
             self._draw_scene(viewport, view, proj, background, width_scale, "cached" if many and still else "drawn", key)
         fbo.viewport, fbo.scissor = saved
@@ -433,12 +440,12 @@ class SceneRenderer:
         ctx.disable(moderngl.CULL_FACE | moderngl.DEPTH_TEST)
         fbo.depth_mask = True
 
-    def _draw_draft(self, viewport, view, proj, background, width_scale: float) -> None:
-        """While the camera moves over many lines: the whole view drawn at 1/DRAFT_SCALE of
+    def _draw_draft(self, viewport, view, proj, background, width_scale: float, scale: int) -> None:
+        """While the camera moves over many lines: the whole view drawn at 1/``scale`` of
         ``viewport``'s size (lines as wide, in the frame's pixels) and scaled up into it."""
         ctx, fbo = self.ctx, self.ctx.fbo
         x, y, w, h = viewport
-        size = (max(1, -(-w // DRAFT_SCALE)), max(1, -(-h // DRAFT_SCALE)))
+        size = (max(1, -(-w // scale)), max(1, -(-h // scale)))
         draft = self._draft
         if draft is None or draft["size"] != size:
             self._release(draft or {})
