@@ -1,8 +1,13 @@
 """The viewer's worker loads the ray-tree kernel after the first image, not before it."""
 
 import threading
+from types import SimpleNamespace
 
+import pytest
+
+from tracer.progressive import Progress
 from viewer import requests
+from viewer.state import ViewerState
 
 
 def test_the_ray_tree_kernel_loads_once_the_first_image_is_up(monkeypatch):
@@ -44,3 +49,16 @@ def test_a_tree_asked_for_ends_the_wait(monkeypatch):
         assert [r.value for r in asks.take()] == ["a tree"]
     finally:
         asks.close()
+
+
+@pytest.mark.parametrize("generation, state, images, ready", [
+    (0, "idle", 0, False),          # the first image's job not started yet: it will be
+    (1, "starting", 0, False),      # packing and compiling the image kernel
+    (1, "running", 0, False),
+    (1, "running", 1, True),        # the coarse pass is up
+    (2, "cancelled", 0, True),      # no image on its way
+    (1, "failed", 0, True),
+])
+def test_the_viewer_lets_the_warm_up_start_once_the_image_kernel_is_done(generation, state, images, ready):
+    progressive = SimpleNamespace(image_generation=images, progress=Progress(generation=generation, state=state))
+    assert ViewerState._image_kernel_loaded(SimpleNamespace(progressive=progressive)) is ready

@@ -2,8 +2,8 @@
 
 The kernel inlines its helpers at numba's IR level (:data:`tracer.kernel.vec.inline`),
 so the scene tuple is not passed call by call. numba's inliner builds the callee's IR
-afresh for every call site and then deep-copies it twice (numba/numba#8989, open; the
-numba-cuda fork carries the same fix as its pull request 689), each block on its own,
+afresh for every call site and then deep-copies it twice (numba/numba#8989, open;
+numba-cuda's open pull request 689 proposes the same change), each block on its own,
 and each block's copy copies the whole variable scope with it: the tracer inlined into
 the image kernel is ~250 blocks over ~3,400 variables, so its copies alone took 6 s.
 
@@ -17,7 +17,7 @@ two things only:
   blocks share one scope.
 
 The inlined code, and so the compiled kernel, is the same; the first compile of the
-image kernel went from 30-36 s to 24-26 s on the 2-core machine (docs/speed.md). If the
+image kernel went from 30-37 s to 24-28 s on the 2-core machine (docs/speed.md). If the
 installed numba's source is not the one this was written against, nothing is changed
 (:data:`installed` says why) and the kernel compiles as slowly as before, no differently.
 """

@@ -97,9 +97,11 @@ class ViewerState(FileMethods):
         self._take(scene, remember=False, refit=True)
 
     def _image_kernel_loaded(self) -> bool:
-        """The first image is up (its kernel compiled), or no image is on its way."""
+        """The first image is up (its kernel compiled), or none is on its way (the worker
+        asks from its own thread, maybe before the first image's job has been started)."""
         p = self.progressive
-        return p.image_generation > 0 or p.progress.state not in ("starting", "running")
+        progress = p.progress
+        return p.image_generation > 0 or (progress.generation > 0 and progress.state not in ("starting", "running"))
 
     # ---- the scene and its edits --------------------------------------------------------
 
