@@ -8,6 +8,8 @@ its public methods.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 from imgui_bundle import imgui
 
@@ -25,8 +27,8 @@ DASHES = {"solid": [(0, 28)], "dashed": [(0, 10), (16, 26)], "dash-dot": [(0, 12
 DOTS = [(q, q + 2) for q in range(0, 28, 5)]
 TRACING = imgui.ImVec4(0.4, 0.75, 1.0, 1.0)
 #: The tree each state's diagram was last scrolled to (the tree itself: a new one may
-#: reuse a freed one's id): a new tree opens on its root.
-_opened_on: dict[int, object] = {}
+#: reuse a freed one's id): a new tree opens on its root. Weak, so a closed state goes.
+_opened_on: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _u32(rgba) -> int:
@@ -216,8 +218,8 @@ def diagram(state, rect) -> None:
     origin = imgui.get_cursor_screen_pos()
     spare = max(0.0, imgui.get_content_region_avail().x - 2 * pad - d.width) / 2   # centre a narrow tree
     imgui.dummy((d.width + 2 * pad, pad + (d.levels - 1) * dy + 2 * line))
-    if _opened_on.get(id(state)) is not state.tree:      # a new tree opens at its root (a deep glass
-        _opened_on[id(state)] = state.tree               # tree's is thousands of points right of its left edge)
+    if _opened_on.get(state) is not state.tree:          # a new tree opens at its root (a deep glass
+        _opened_on[state] = state.tree                   # tree's is thousands of points right of its left edge)
         root_x = pad + spare + next(node for node in d.nodes.values() if node.level == 0).x
         width = imgui.get_window_width()
         imgui.set_scroll_x(root_x - width / 2 if root_x > 0.8 * width else 0.0)
