@@ -53,6 +53,12 @@ OFFSET_SCALE_SINGLE = 1e-5
 #: The precisions the image kernel is built in; float64 is the model's.
 PRECISIONS = ("float64", "float32")
 
+# A ray waiting in the image kernel's batches (tracer.kernel.batch): origin (0..2),
+# direction (3..5), weight, depth, kind, the object it cannot hit (the one it leaves,
+# or -1), and its tree (which of the batch's primary rays it descends from).
+R_WEIGHT, R_DEPTH, R_KIND, R_SKIP, R_TREE = range(6, 11)
+RAY_FIELDS = 11
+
 # Ray kinds (also the columns of the ray counts).
 PRIMARY, REFLECTED, TRANSMITTED, SHADOW = range(4)
 KIND_NAMES = ("primary", "reflected", "transmitted", "shadow")

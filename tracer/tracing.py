@@ -100,18 +100,19 @@ def _announce_compile(what: str, run, stream=None):
     return result
 
 
-#: Bytes of ray stacks one render may hold: a chunk's stack grows with max_depth
-#: (2·max_depth + 4 rows), so deep renders use fewer chunks (never fewer than threads).
-#: Each pixel is traced alone, so the chunks change nothing in the image.
-STACK_BYTES = 256 * 2**20
+#: Bytes of ray pools one render may hold: a chunk's pool grows with max_depth
+#: (kernel.batch.pool_size), so deep renders use fewer chunks (never fewer than
+#: threads). A run of pixels is traced within its chunk, so the chunks change nothing
+#: in the image.
+WORK_BYTES = 256 * 2**20
 
 
 def chunk_count(max_depth: int = 0) -> int:
-    """Chunks of the image kernel's loop: 32 a thread, fewer for deep stacks, and a
+    """Chunks of the image kernel's loop: 32 a thread, fewer for deep pools, and a
     multiple of the threads (the kernel deals them out so thread t gets every t-th)."""
     threads = _threads()
-    per_chunk = kernel().stack_for(max_depth).nbytes
-    return threads * max(1, min(32, STACK_BYTES // per_chunk // threads))
+    per_chunk = sum(a.nbytes for a in kernel().work_for(max_depth, 1))
+    return threads * max(1, min(32, WORK_BYTES // per_chunk // threads))
 
 
 def _threads() -> int:
@@ -137,12 +138,12 @@ def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int,
     out = np.empty((len(pixels), 3))          # the kernel writes every row
     max_depth = int(packed.ip[L.IP_MAX_DEPTH])
     chunks = chunk_count(max_depth)
-    stacks = k.stack_for(max_depth, chunks)
+    work = k.work_for(max_depth, chunks)
     counts = np.zeros((chunks, 7), np.int64)  # rays by kind (4), then the unused recording counters
     what = "image" if precision == "float64" else f"{precision} image"
     if what not in _compiled:
-        _announce_compile(what, lambda: k.render_pixels(packed, pixels[:0], 0, 0, out[:0], rows[:0], stacks, counts, 1))
-    k.render_pixels(packed, pixels, s0, s1, out, rows, stacks, counts, _threads())
+        _announce_compile(what, lambda: k.render_pixels(packed, pixels[:0], 0, 0, out[:0], rows[:0], *work, counts, 1))
+    k.render_pixels(packed, pixels, s0, s1, out, rows, *work, counts, _threads())
     return out, counts[:, :4].sum(axis=0)
 
 

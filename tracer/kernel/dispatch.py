@@ -15,7 +15,7 @@ of the triangle table, a mesh those and its hierarchy's nodes), nothing else.
 """
 
 from tracer.kernel.vec import INF, affine, dot, inline, linear, unit
-from tracer.layout import O_BVH_COUNT, O_BVH_START, O_KIND, O_TRANSFORMED, O_TRI_COUNT, O_TRI_START
+from tracer.layout import O_BVH_COUNT, O_BVH_START, O_KIND, O_TRANSFORMED, O_TRI_COUNT, O_TRI_START, R_SKIP
 from tracer.shapes import SHAPES, module
 
 _MODULES = {name: module(name) for name in SHAPES}
@@ -66,13 +66,62 @@ def _generate() -> str:
     )
 
 
-SOURCE = _generate()
-_namespace = {"INF": INF, "O_TRI_START": O_TRI_START, "O_TRI_COUNT": O_TRI_COUNT,
+def _generate_batch() -> str:
+    """``_hit_batch``: the nearest hits of a batch of rays (columns of ``a``) with object
+    ``obj``, kept in ``tt``, ``oo``, ``pp`` (t, object, part; the batch's nearest so far).
+
+    For each shape a loop over the batch, the shape chosen once for the batch and the
+    ray carried into object space in the loop. The loop body is the shape's own ``hit``
+    with a masked update and no branch of its own, so where ``hit`` is inlined (a shape
+    with ``VECTOR_HIT``: the sphere, the box) the compiler tests several rays at once in
+    vector registers. For a sphere, code 0, untransformed::
+
+        for k in range(n):
+            skip, old_t, old_o, old_p = a[SKIP, k], tt[k], oo[k], pp[k]
+            o, d = (a[0, k], a[1, k], a[2, k]), (a[3, k], a[4, k], a[5, k])
+            t, part = _batch_hit_sphere(r0, o, d, old_t)
+            ok = (t < old_t) & (skip != me)
+            tt[k] = t if ok else old_t
+            ...
+    """
+    lines = ["def _hit_batch(packed, obj, kind, a, n, tt, oo, pp):",
+             "    me = float(obj)",
+             "    transformed = packed.obj_i[obj, O_TRANSFORMED] != 0",
+             "    inv = packed.obj_inv[obj]"]
+    for code, name in enumerate(SHAPES):
+        shape = _MODULES[name]
+        tables = ["packed.obj_f[obj]"] + [a for table in shape.TABLES for a in _TABLE_ARGUMENTS[table]]
+        lines.append(f"    {'if' if code == 0 else 'elif'} kind == {code}:")
+        lines.extend(f"        r{i} = {table}" for i, table in enumerate(tables))
+        rows = ", ".join(f"r{i}" for i in range(len(tables)))
+        for moved in (True, False):
+            lines += [f"        {'if transformed' if moved else 'else'}:",
+                      "            for k in range(n):",
+                      "                skip, old_t, old_o, old_p = a[SKIP, k], tt[k], oo[k], pp[k]",
+                      "                o, d = (a[0, k], a[1, k], a[2, k]), (a[3, k], a[4, k], a[5, k])"]
+            if moved:
+                lines.append("                o, d = affine(inv, o), linear(inv, d)")
+            lines += [f"                t, part = _batch_hit_{name}({rows}, o, d, old_t)",
+                      "                ok = (t < old_t) & (skip != me)",
+                      "                tt[k] = t if ok else old_t",
+                      "                oo[k] = me if ok else old_o",
+                      "                pp[k] = part if ok else old_p"]
+    return "\n".join(lines) + "\n"
+
+
+SOURCE = _generate() + "\n\n" + _generate_batch()
+_namespace = {"INF": INF, "SKIP": R_SKIP, "O_TRANSFORMED": O_TRANSFORMED, "affine": affine, "linear": linear,
+              "O_TRI_START": O_TRI_START, "O_TRI_COUNT": O_TRI_COUNT,
               "O_BVH_START": O_BVH_START, "O_BVH_COUNT": O_BVH_COUNT, **_MODULES}
+# A shape whose hit vectorises (VECTOR_HIT) has it inlined into its batch loop, where a
+# call would keep the loop scalar; the others call theirs (inlining it would only make
+# the first compile longer).
+_namespace.update({f"_batch_hit_{name}": inline(shape.hit.py_func) if getattr(shape, "VECTOR_HIT", False)
+                   else shape.hit for name, shape in _MODULES.items()})
 exec(compile(SOURCE, __file__, "exec"), _namespace)  # noqa: S102 -- our own generated source, shown in SOURCE
-_hit, _crossings, _occludes, _surface, _shading_normal, _leaves_for_good = (
+_hit, _crossings, _occludes, _surface, _shading_normal, _leaves_for_good, hit_batch = (
     inline(_namespace[name]) for name in ("_hit", "_crossings", "_occludes", "_surface", "_shading_normal",
-                                          "_leaves_for_good"))
+                                          "_leaves_for_good", "_hit_batch"))
 
 
 @inline

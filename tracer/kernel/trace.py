@@ -4,11 +4,13 @@
 
 Expanding the recursion, a pixel is Σ w·I_local over the rays of its tree plus
 w·background for each ray that leaves the scene, where w is the product of the
-k's along the path (the ray's weight). ``trace_ray`` walks the tree with an
+k's along the path (the ray's weight). ``trace_ray`` walks one pixel's tree with an
 explicit stack in that form, so deep trees (TIR trapped in a ball, two facing
-mirrors) never hit a recursion limit. The same function renders the image and,
-with ``record`` on, writes every ray to the ray-tree arrays: the tree and the
-image cannot disagree.
+mirrors) never hit a recursion limit, and with ``record`` on writes every ray to the
+ray-tree arrays (a clicked pixel's tree). The image kernel, :func:`render_pixels`,
+takes the same sum over many pixels' trees at once, a batch of rays at a time
+(:mod:`tracer.kernel.batch`), with the same functions for every hit, shadow ray and
+child: a pixel's tree and its value in the image agree to the last bits.
 """
 
 import math
@@ -16,16 +18,16 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from tracer.kernel.shade import local_light, offset_size, reflect, refract, spawn
+from tracer.kernel.batch import BATCH, trace_run, work_for  # noqa: F401 -- work_for: tracing's buffers
 from tracer.kernel.dispatch import cannot_rehit, first_hit, shading_normal, surface
-from tracer.kernel.vec import REAL, inline, OPTIONS, dot, jit, madd, mul, put3, row3, unit
+from tracer.kernel.rays import child_stop, primary_ray
+from tracer.kernel.shade import local_light, offset_size, reflect, refract, spawn
+from tracer.kernel.vec import REAL, OPTIONS, dot, inline, jit, mul, put3, row3
 from tracer.layout import (
-    FP_AMBIENT, FP_BACKGROUND, FP_DU, FP_DV, FP_EYE_VCS, FP_EYE_WORLD, FP_MIN_CONTRIBUTION, FP_N, FP_U,
-    FP_V, FP_WL, FP_WT, IP_GRID_K, IP_JITTER, IP_MAX_DEPTH, IP_SEED, M_IOR, M_KA, M_KR, M_KT,
-    N_AMBIENT, N_DEPTH, N_DIRECTION, N_ENTERING, N_HIT, N_KIND, N_KR, N_KT, N_LOCAL, N_NORMAL,
-    N_OBJECT, N_OD, N_ORIGIN, N_PARENT, N_PART, N_POINT, N_SAMPLE, N_SHADOW_COUNT, N_SHADOW_FIRST,
-    N_STOP, N_T, N_TIR, N_WEIGHT, PRIMARY, RC_NODES, RC_SHADOWS, RC_TRUNCATED,
-    REFLECTED, STOP_CONTRIBUTION, STOP_DEPTH, STOP_MISS, TRANSMITTED,
+    FP_AMBIENT, FP_BACKGROUND, M_IOR, M_KA, M_KR, M_KT, N_AMBIENT, N_DEPTH, N_DIRECTION, N_ENTERING,
+    N_HIT, N_KIND, N_KR, N_KT, N_LOCAL, N_NORMAL, N_OBJECT, N_OD, N_ORIGIN, N_PARENT, N_PART, N_POINT,
+    N_SAMPLE, N_SHADOW_COUNT, N_SHADOW_FIRST, N_STOP, N_T, N_TIR, N_WEIGHT, PRIMARY, RC_NODES,
+    RC_SHADOWS, RC_TRUNCATED, REFLECTED, STOP_MISS, TRANSMITTED,
 )
 
 # Stack rows: origin (0..2), direction (3..5), weight, depth, kind, parent node, tir,
@@ -49,16 +51,6 @@ def _push(stack, top, o, d, weight, depth, kind, parent, tir, skip):
     row[_WEIGHT], row[_DEPTH], row[_KIND], row[_PARENT], row[_TIR] = weight, depth, kind, parent, tir
     row[_SKIP] = skip
     return top + 1
-
-
-@inline
-def _child_stop(packed, depth, weight):
-    """Why a child ray of this depth and weight is not traced (slide 24), or 0."""
-    if depth > packed.ip[IP_MAX_DEPTH]:
-        return STOP_DEPTH
-    if weight < packed.fp[FP_MIN_CONTRIBUTION]:
-        return STOP_CONTRIBUTION
-    return 0
 
 
 @inline
@@ -122,7 +114,7 @@ def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
             if not tir and dot(T, Ng) >= 0.0:          # a smooth normal bent T out of the solid
                 T, tir = refract(d, Ng, eta)
             if not tir:
-                why = _child_stop(packed, depth + 1, w * kt)
+                why = child_stop(packed, depth + 1, w * kt)
                 if why == 0:
                     top = _push(stack, top, spawn(p, n_out, T, eps), T, w * kt, depth + 1,
                                 TRANSMITTED, node, 0, cannot_rehit(packed, obj, T, n_out))
@@ -132,7 +124,7 @@ def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
             R = reflect(d, N)
             if dot(R, Ng) <= 0.0:                      # a smooth normal bent R into the surface
                 R = reflect(d, Ng)
-            why = _child_stop(packed, depth + 1, w * k_reflect)
+            why = child_stop(packed, depth + 1, w * k_reflect)
             if why == 0:
                 top = _push(stack, top, spawn(p, n_out, R, eps), R, w * k_reflect, depth + 1,
                             REFLECTED, node, 1 if tir else 0, cannot_rehit(packed, obj, R, n_out))
@@ -153,15 +145,6 @@ def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
     return r, g, b
 
 
-#: The ray tracer as a function of its own (a pixel's recorded tree calls it) and, for the
-#: image kernel's runs of pixels (trace_run), inlined: a compiled call that passes the
-#: scene tuple moves ~180 arguments, ~70 ns, once per primary ray. trace_run is called
-#: once per run of _RUN pixels, and inlining the tracer there, not in the parallel loop,
-#: leaves the first compile as it was (inlined into the loop it took 27 to 52 s); the
-#: Whitted image 10-12% faster, the knot 11%.
-_trace_ray_inlined = inline(trace_ray.py_func)
-
-
 @inline
 def _nearest(packed, o, d, skip):
     """The closest hit over all objects but ``skip`` (slide 14); ties go to the earlier object."""
@@ -175,48 +158,11 @@ def _nearest(packed, o, d, skip):
     return best_t, best_obj, best_part
 
 
-@jit
-def _uniform(seed, i, j, m, dim):
-    """A reproducible uniform number in [0, 1) for (seed, pixel, sample, dimension):
-    splitmix64 hashing, the same whichever thread renders the pixel."""
-    x = np.uint64(seed)
-    for value in (i, j, m, dim):
-        x = x ^ np.uint64(value)
-        x = x + np.uint64(0x9E3779B97F4A7C15)
-        x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-        x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-        x = x ^ (x >> np.uint64(31))
-    return float(x >> np.uint64(11)) * (1.0 / 9007199254740992.0)
-
-
-@inline
-def primary_ray(packed, i, j, m):
-    """Sample m of pixel (i, j): through (u_i, v_j, 0) for one sample, else through the
-    centre (grid) or a random point (jitter) of sub-cell m of the k×k grid over
-    [u_i ± Δu/2] × [v_j ± Δv/2]. dir = ((u, v, 0) − e)M, normalised (slides 11–12, 31)."""
-    fp = packed.fp
-    u = fp[FP_WL] + float(i) * fp[FP_DU]
-    v = fp[FP_WT] - float(j) * fp[FP_DV]
-    grid = packed.ip[IP_GRID_K]
-    if grid > 1:
-        a, b = m % grid, m // grid
-        su, sv = 0.5, 0.5
-        if packed.ip[IP_JITTER]:
-            su = _uniform(packed.ip[IP_SEED], i, j, m, 0)
-            sv = _uniform(packed.ip[IP_SEED], i, j, m, 1)
-        u += ((float(a) + su) / float(grid) - 0.5) * fp[FP_DU]
-        v -= ((float(b) + sv) / float(grid) - 0.5) * fp[FP_DV]
-    eu, ev, en = row3(fp, FP_EYE_VCS)
-    # ((u, v, 0) − e) M: the rows u, v, n of M weighted by the VCS components
-    d = madd(madd(mul(row3(fp, FP_U), u - eu), row3(fp, FP_V), v - ev), row3(fp, FP_N), -en)
-    return row3(fp, FP_EYE_WORLD), unit(d)
-
-
 @inline
 def trace_pixel(packed, i, j, s0, s1, stack, nodes, shadows, rc, record, counts):
     """Σ over samples s0..s1−1 of pixel (i, j) of I(primary ray); the caller divides.
     A pixel's recorded tree (tracing.record_pixel); the image kernel's runs of pixels are
-    :func:`trace_run`."""
+    :func:`tracer.kernel.batch.trace_run`."""
     r, g, b = 0.0, 0.0, 0.0
     for m in range(s0, s1):
         o, d = primary_ray(packed, i, j, m)
@@ -226,34 +172,19 @@ def trace_pixel(packed, i, j, s0, s1, stack, nodes, shadows, rc, record, counts)
 
 
 #: Pixels in a run: neighbours follow similar paths, which the branch predictor likes
-#: (and a run of one 8 × 8 tile, tracing.tiled_pixels, keeps a mesh's nodes in cache).
-_RUN = 64
-
-
-@jit
-def trace_run(packed, pixels, lo, hi, s0, s1, out, rows, stack, counts, rc):
-    """Samples s0..s1−1 of pixels lo..hi−1 of ``pixels`` into ``out`` (sums, pixel k's in
-    row ``rows[k]``): one run of the image kernel, in one call, the tracer inlined in it
-    (what :func:`trace_pixel` does for one pixel, without recording)."""
-    nodes = stack[:0, :0]
-    for idx in range(lo, hi):
-        i, j = pixels[idx, 0], pixels[idx, 1]
-        r, g, b = 0.0, 0.0, 0.0
-        for m in range(s0, s1):
-            o, d = primary_ray(packed, i, j, m)
-            c = _trace_ray_inlined(packed, o, d, stack, nodes, nodes, rc, False, counts, m)
-            r, g, b = r + c[0], g + c[1], b + c[2]
-        row = rows[idx]
-        out[row, 0], out[row, 1], out[row, 2] = r, g, b
+#: (and a run of one 8 × 8 tile, tracing.tiled_pixels, keeps a mesh's nodes in cache);
+#: one sample of a run is one batch of primary rays (batch.BATCH).
+_RUN = BATCH
 
 
 @njit(parallel=True, **OPTIONS)
-def render_pixels(packed, pixels, s0, s1, out, rows, stacks, counts, threads):
+def render_pixels(packed, pixels, s0, s1, out, rows, pools, batches, hits, counts, threads):
     """Trace samples s0..s1−1 of each (i, j) in ``pixels`` into ``out`` (sums): pixel
     k's into row ``rows[k]`` of it.
 
-    The pixels go in runs of _RUN neighbours, dealt out round-robin over
-    ``len(stacks)`` chunks; chunk c uses ``stacks[c]`` and adds its rays by kind to
+    The pixels go in runs of _RUN neighbours (each traced by batch.trace_run), dealt
+    out round-robin over ``len(pools)`` chunks; chunk c works in ``pools[c]``,
+    ``batches[c]`` and ``hits[c]`` (batch.work_for) and adds its rays by kind to
     ``counts[c]``. prange hands each of the ``threads`` threads a block of consecutive
     loop indices, so the index is turned into a chunk such that thread t gets the
     chunks ≡ t (mod threads), and so the runs ≡ t: neighbouring runs go to different
@@ -261,12 +192,12 @@ def render_pixels(packed, pixels, s0, s1, out, rows, stacks, counts, threads):
     multiple of threads, as tracing.chunk_count makes them; else chunk = index). Nothing
     is allocated here (see vec.OPTIONS).
     """
-    chunks = stacks.shape[0]
+    chunks = pools.shape[0]
     n = pixels.shape[0]
-    nodes = stacks[0, :0, :0]
     per_thread = chunks // threads if threads > 0 and chunks % threads == 0 else chunks
     for q in prange(chunks):
         c = (q % per_thread) * (chunks // per_thread) + q // per_thread
         rc = counts[c, 4:]
         for start in range(c * _RUN, n, chunks * _RUN):
-            trace_run(packed, pixels, start, min(start + _RUN, n), s0, s1, out, rows, stacks[c], counts[c], rc)
+            trace_run(packed, pixels, start, min(start + _RUN, n), s0, s1, out, rows, pools[c], batches[c], hits[c],
+                      counts[c], rc)

@@ -9,7 +9,9 @@ A shape module (``sphere``, ``plane``, ``box``, ``triangle``, ``mesh``, ``cylind
 - the kernel's part, in object space (numba): ``hit`` (nearest root, slides 13–14),
   ``crossings`` (for shadow rays), ``surface`` (the hit point reprojected and the outward
   normal), and ``leaves_for_good(outward)``, the "cannot meet this surface again" rule;
-  optionally ``occludes`` (any hit at all, for shadow rays past an opaque surface);
+  optionally ``occludes`` (any hit at all, for shadow rays past an opaque surface), and
+  ``VECTOR_HIT = True`` where ``hit`` has no branch a compiler cannot make a select, so
+  the image kernel's batches inline it and test several rays at once (sphere, box);
 - for the viewer and the loader's warnings: ``preview`` (triangles), ``bounds`` (points
   that bound it, or ``None`` if it is infinite), ``contains``, ``flat_faces``;
 - ``to_table(shape)``: its keys back as scene-file values (sessions, lessons).

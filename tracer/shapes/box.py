@@ -8,11 +8,14 @@ from typing import ClassVar
 import numpy as np
 
 from tracer.kernel.roots import crossings_between
-from tracer.kernel.vec import INF, jit, madd, row3
+from tracer.kernel.vec import INF, inline, jit, madd, row3
 
 KEYS = ("min", "max")
 #: The packed tables the kernel hands this shape besides its row: none.
 TABLES = ()
+#: hit is branch-free to the end (the slab test as selects): the image kernel's batch
+#: loop inlines it and tests several rays at once in vector registers.
+VECTOR_HIT = True
 
 
 @dataclass(frozen=True)
@@ -39,31 +42,37 @@ def to_table(shape: Box) -> dict:
 
 
 @jit
-def slabs(lo, hi, o, d):
-    """Slab test (Kay–Kajiya), branching on d_i = 0 so no 0·inf NaN appears.
+def _slab(lo, hi, o, d, face, state):
+    """One axis of the slab test: its entry and exit t, and whether the ray, parallel
+    to this axis's planes (d = 0, where no t is taken: no 0·inf NaN), lies outside them.
+    Written as selects, not branches, so a batch of rays can take it in vector registers."""
+    t_near, t_far, face_near, face_far, outside = state
+    parallel = d == 0.0
+    outside = outside | (parallel & ((o < lo) | (o > hi)))
+    inv = 0.0 if parallel else 1.0 / d
+    t_lo, t_hi = (lo - o) * inv, (hi - o) * inv
+    swap = t_lo > t_hi
+    t_in, t_out = (t_hi if swap else t_lo), (t_lo if swap else t_hi)
+    face_in, face_out = (face + 1 if swap else face), (face if swap else face + 1)
+    nearer = (not parallel) & (t_in > t_near)
+    farther = (not parallel) & (t_out < t_far)
+    return ((t_in if nearer else t_near), (t_out if farther else t_far),
+            (face_in if nearer else face_near), (face_out if farther else face_far), outside)
 
-    Returns (t_near, t_far, face_near, face_far); face = 2·axis + (1 at max side).
-    Ties go to the lowest axis, so edges and corners are deterministic.
+
+@inline
+def slabs(lo, hi, o, d):
+    """Slab test (Kay–Kajiya): an axis with d_i = 0 takes no t (so no 0·inf NaN) and
+    only rejects a ray outside its slab. Returns (t_near, t_far, face_near, face_far);
+    face = 2·axis + (1 at max side). Ties go to the lowest axis, so edges and corners
+    are deterministic.
     """
-    t_near, t_far = -INF, INF
-    face_near, face_far = -1, -1
-    for axis in range(3):
-        if d[axis] == 0.0:
-            if o[axis] < lo[axis] or o[axis] > hi[axis]:
-                return INF, INF, -1, -1
-            continue
-        inv = 1.0 / d[axis]
-        t_lo = (lo[axis] - o[axis]) * inv
-        t_hi = (hi[axis] - o[axis]) * inv
-        face_lo, face_hi = 2 * axis, 2 * axis + 1
-        if t_lo > t_hi:
-            t_lo, t_hi = t_hi, t_lo
-            face_lo, face_hi = face_hi, face_lo
-        if t_lo > t_near:
-            t_near, face_near = t_lo, face_lo
-        if t_hi < t_far:
-            t_far, face_far = t_hi, face_hi
-    if t_near > t_far or face_near < 0:
+    state = (-INF, INF, -1, -1, False)
+    state = _slab(lo[0], hi[0], o[0], d[0], 0, state)
+    state = _slab(lo[1], hi[1], o[1], d[1], 2, state)
+    state = _slab(lo[2], hi[2], o[2], d[2], 4, state)
+    t_near, t_far, face_near, face_far, outside = state
+    if outside or t_near > t_far or face_near < 0:
         return INF, INF, -1, -1
     return t_near, t_far, face_near, face_far
 

@@ -14,6 +14,9 @@ from tracer.limits import MIN_POSITIVE
 KEYS = ("center", "radius")
 #: The packed tables the kernel hands this shape besides its row: none.
 TABLES = ()
+#: hit has no branch a compiler cannot turn into selects: the image kernel's batch loop
+#: inlines it and tests several rays at once in vector registers.
+VECTOR_HIT = True
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,197 @@
+"""The image kernel's runs of pixels, traced a batch of rays at a time (slides 14–27).
+
+:func:`trace_run` renders the samples of one run of pixels. Its rays wait in a pool;
+it takes up to BATCH of them at once, finds all their nearest hits together, object
+by object (:func:`tracer.kernel.dispatch.hit_batch`, where a sphere's or a box's test
+runs on several rays at once in vector registers), then shades each hit and puts its
+children in the pool::
+
+    pool ← the run's primary rays, BATCH at a time
+    while the pool holds rays:
+        batch ← the last BATCH rays put in it
+        nearest hit of every ray of the batch, object by object
+        for each ray:  its tree += w·background            (a miss)
+                       its tree += w·I_local, children → pool   (a hit)
+        once the pool is empty: each tree's sum into its pixel
+
+It is the recursion I = I_local + kr·I(R) + kt·I(T) (slide 27) expanded as in
+:func:`tracer.kernel.trace.trace_ray`, a pixel being Σ w·I_local over its tree: the
+same functions give every hit, normal, shadow ray and child; only the order the rays
+are taken in differs, and that order depends on the other pixels in the run. So that a
+pixel's value does not, each tree's sum is kept with its rounding error (TwoSum,
+Knuth), and rounded once when the tree is done: the sum of its terms correctly
+rounded, whatever their order (the terms are never negative, so the one exception is
+an exact sum within ~1e-30 of a rounding midpoint). A pixel's samples are then added
+in sample order, as a progressive render adds its passes. The ray trees a pixel
+records come from ``trace_ray``, whose sum adds the same terms in its own order (the
+two agree to an ulp).
+"""
+
+import numpy as np
+
+from tracer.kernel.dispatch import cannot_rehit, hit_batch, shading_normal, surface
+from tracer.kernel.rays import child_stop, primary_ray
+from tracer.kernel.shade import local_light, offset_size, reflect, refract, spawn
+from tracer.kernel.vec import INF, REAL, dot, inline, jit, mul, row3
+from tracer.layout import (
+    FP_BACKGROUND, M_IOR, M_KR, M_KT, O_KIND, PRIMARY, R_DEPTH, R_KIND, R_SKIP, R_TREE,
+    R_WEIGHT, RAY_FIELDS, REFLECTED, TRANSMITTED,
+)
+
+#: Rays whose nearest hits are found together; a run's pixels (trace._RUN), so one
+#: sample of a run is one batch of primary rays (a wave of trees).
+BATCH = 64
+# The batch's rows past a ray's fields: the run's pixel sums (column q: pixel q), and
+# the trees' (column k: the tree of the wave's k-th primary ray): its sum and that
+# sum's rounding error, and its pixel.
+_SUM, _TREE_SUM, _TREE_ERROR, _TREE_PIXEL = RAY_FIELDS, RAY_FIELDS + 3, RAY_FIELDS + 6, RAY_FIELDS + 9
+_BATCH_ROWS = RAY_FIELDS + 10
+
+
+def pool_size(max_depth: int) -> int:
+    """The rays that can wait in the pool: BATCH·2·max_depth.
+
+    A batch is taken from the top, where the deepest rays are (children go on above
+    their parents), so a ray of depth δ − 1 is only taken once no deeper ray waits, and
+    at that moment every ray of depth δ in the pool is a child of that one batch: at
+    most 2·BATCH of each depth from 1 to max_depth. Primary rays enter the batch
+    directly, when the pool is empty.
+    """
+    return BATCH * 2 * max(max_depth, 1)
+
+
+def work_for(max_depth: int, chunks: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What each of ``chunks`` runs at a time works in: its ray pool (a ray a row), its
+    batch (a ray a column, and the pixel sums) and the batch's hits (t, object, part)."""
+    return (np.empty((chunks, pool_size(max_depth), RAY_FIELDS), REAL),
+            np.empty((chunks, _BATCH_ROWS, BATCH), REAL), np.empty((chunks, 3, BATCH), REAL))
+
+
+@inline
+def _put3(a, row, col, v):
+    a[row, col], a[row + 1, col], a[row + 2, col] = v[0], v[1], v[2]
+
+
+@inline
+def _get3(a, row, col):
+    return a[row, col], a[row + 1, col], a[row + 2, col]
+
+
+@inline
+def _push(pool, top, o, d, w, depth, kind, skip, tree):
+    ray = pool[top]
+    ray[0], ray[1], ray[2], ray[3], ray[4], ray[5] = o[0], o[1], o[2], d[0], d[1], d[2]
+    ray[R_WEIGHT], ray[R_DEPTH], ray[R_KIND], ray[R_SKIP], ray[R_TREE] = w, depth, kind, skip, tree
+    return top + 1
+
+
+@inline
+def _two_sum(a, b):
+    """a + b rounded, and its rounding error: s + e = a + b exactly (Knuth's TwoSum)."""
+    s = a + b
+    b_part = s - a
+    return s, (a - (s - b_part)) + (b - b_part)
+
+
+@inline
+def _add_to_tree(batch, tree, c, w):
+    """The tree's sum += w·c, its rounding error kept."""
+    r, er = _two_sum(batch[_TREE_SUM, tree], w * c[0])
+    g, eg = _two_sum(batch[_TREE_SUM + 1, tree], w * c[1])
+    b, eb = _two_sum(batch[_TREE_SUM + 2, tree], w * c[2])
+    _put3(batch, _TREE_SUM, tree, (r, g, b))
+    _put3(batch, _TREE_ERROR, tree, (batch[_TREE_ERROR, tree] + er, batch[_TREE_ERROR + 1, tree] + eg,
+                                     batch[_TREE_ERROR + 2, tree] + eb))
+
+
+@inline
+def _nearest(packed, batch, n, hits):
+    """The closest hit of rays 0..n−1 of the batch over all objects but the one each
+    cannot hit (slide 14); ties go to the earlier object, as in trace._nearest."""
+    tt, oo, pp = hits[0], hits[1], hits[2]
+    for k in range(n):
+        tt[k], oo[k], pp[k] = INF, -1.0, -1.0
+    for obj in range(packed.obj_i.shape[0]):
+        hit_batch(packed, obj, packed.obj_i[obj, O_KIND], batch, n, tt, oo, pp)
+
+
+@jit
+def trace_run(packed, pixels, lo, hi, s0, s1, out, rows, pool, batch, hits, counts, rc):
+    """Samples s0..s1−1 of pixels lo..hi−1 of ``pixels`` (at most BATCH of them) into
+    ``out`` (sums, pixel k's in row ``rows[k]``); ``counts`` gains the rays by kind."""
+    no_record = pool[:0, :0]
+    for q in range(hi - lo):
+        _put3(batch, _SUM, q, (0.0, 0.0, 0.0))
+    bg = row3(packed.fp, FP_BACKGROUND)
+    q, m = 0, s0                  # the next primary ray: sample m of the run's pixel q
+    top, trees = 0, 0
+    while top > 0 or (q < hi - lo and s1 > s0):
+        n = 0
+        if top == 0:              # a new wave: primary rays, one tree each
+            while q < hi - lo and n < BATCH:
+                o, d = primary_ray(packed, pixels[lo + q, 0], pixels[lo + q, 1], m)
+                _put3(batch, 0, n, o)
+                _put3(batch, 3, n, d)
+                batch[R_WEIGHT, n], batch[R_DEPTH, n], batch[R_KIND, n] = 1.0, 0.0, PRIMARY
+                batch[R_SKIP, n], batch[R_TREE, n], batch[_TREE_PIXEL, n] = -1.0, n, q
+                _put3(batch, _TREE_SUM, n, (0.0, 0.0, 0.0))
+                _put3(batch, _TREE_ERROR, n, (0.0, 0.0, 0.0))
+                n += 1
+                m += 1
+                if m == s1:
+                    q, m = q + 1, s0
+            trees = n
+        else:
+            n = min(BATCH, top)
+            top -= n
+            for k in range(n):
+                ray = pool[top + k]
+                for field in range(RAY_FIELDS):
+                    batch[field, k] = ray[field]
+        _nearest(packed, batch, n, hits)
+        for k in range(n):
+            w, depth, tree = batch[R_WEIGHT, k], int(batch[R_DEPTH, k]), int(batch[R_TREE, k])
+            counts[int(batch[R_KIND, k])] += 1
+            obj = int(hits[1, k])
+            if obj < 0:
+                _add_to_tree(batch, tree, bg, w)
+                continue
+            o, d, t, part = _get3(batch, 0, k), _get3(batch, 3, k), hits[0, k], int(hits[2, k])
+            p, n_out = surface(packed, obj, part, o, d, t)
+            entering = dot(d, n_out) < 0.0
+            Ng = n_out if entering else mul(n_out, -1.0)     # the geometric normal, facing the ray
+            N = shading_normal(packed, obj, part, o, d, t, Ng)   # Ng itself but on a smooth mesh
+            eps = offset_size(packed, p, o, t)
+            local, _ = local_light(packed, obj, p, N, Ng, mul(d, -1.0), n_out, eps, -1, no_record, rc,
+                                   False, counts)
+            _add_to_tree(batch, tree, local, w)
+
+            # Secondary rays (slides 17–20), as trace_ray spawns them.
+            kr, kt = packed.mat[obj, M_KR], packed.mat[obj, M_KT]
+            tir = False
+            if kt > 0.0:
+                ior = packed.mat[obj, M_IOR]
+                eta = 1.0 / ior if entering else ior
+                T, tir = refract(d, N, eta)
+                if not tir and dot(T, Ng) >= 0.0:          # a smooth normal bent T out of the solid
+                    T, tir = refract(d, Ng, eta)
+                if not tir and child_stop(packed, depth + 1, w * kt) == 0:
+                    top = _push(pool, top, spawn(p, n_out, T, eps), T, w * kt, depth + 1, TRANSMITTED,
+                                cannot_rehit(packed, obj, T, n_out), tree)
+            k_reflect = kr + kt if tir else kr
+            if k_reflect > 0.0:
+                R = reflect(d, N)
+                if dot(R, Ng) <= 0.0:                      # a smooth normal bent R into the surface
+                    R = reflect(d, Ng)
+                if child_stop(packed, depth + 1, w * k_reflect) == 0:
+                    top = _push(pool, top, spawn(p, n_out, R, eps), R, w * k_reflect, depth + 1, REFLECTED,
+                                cannot_rehit(packed, obj, R, n_out), tree)
+        if top == 0:              # the wave's trees are done: each rounded once, into its pixel
+            for tree in range(trees):
+                pixel = int(batch[_TREE_PIXEL, tree])
+                batch[_SUM, pixel] += batch[_TREE_SUM, tree] + batch[_TREE_ERROR, tree]
+                batch[_SUM + 1, pixel] += batch[_TREE_SUM + 1, tree] + batch[_TREE_ERROR + 1, tree]
+                batch[_SUM + 2, pixel] += batch[_TREE_SUM + 2, tree] + batch[_TREE_ERROR + 2, tree]
+    for q in range(hi - lo):
+        row = rows[lo + q]
+        out[row, 0], out[row, 1], out[row, 2] = _get3(batch, _SUM, q)
