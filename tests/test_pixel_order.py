@@ -3,8 +3,9 @@
 ``tracer.render`` traces tile by tile (``tracing.tiled_pixels``: neighbouring rays
 share a mesh's hierarchy nodes in cache) and writes each pixel's sums to its
 row-major place; the kernel deals runs of pixels out to threads by an interleave.
-Each pixel is traced alone, so every order, thread count and chunking must give the
-same image to the bit.
+A pixel's value is the sum of its own ray trees, each tree's sum rounded once whatever
+order the batches took its rays in (tracer.kernel.batch), so every order, thread count
+and chunking must give the same image to the bit.
 """
 
 from __future__ import annotations
