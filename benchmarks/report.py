@@ -144,6 +144,7 @@ def sweep_section(r: dict, out: Path) -> list[str]:
              f"min_contribution {', '.join(f'{c:g}' for c in cfg.thresholds)} at depth {max(cfg.depths)}"
              + ("; and samples × depth × threshold crossed" if cfg.cross else "") + ".", "",
              "### What to use", "",
+             "In the model's float64 (the float32 build is weighed in its own section below):", "",
              *[f"- {advice_line(s)}" for s in r["sweeps"]], "",
              f"![error against time]({plots.error_against_time(r['sweeps'], out / 'error_vs_time.png').name})", ""]
     for s in r["sweeps"]:
@@ -272,8 +273,9 @@ def _precision_verdict(h: dict, cases: list[dict]) -> str:
     """One line from the figures: what float32 buys here, and where it breaks."""
     worst = max(cases, key=lambda x: x["share_off"])
     gain = (f"float32 bought {h['speedup']:.2f}× on the headline image" if h["speedup"] >= 1.05
-            else f"float32 bought no speed on the headline image ({h['speedup']:.2f}×: scalar float and double "
-                 "arithmetic cost the same on this CPU, and the kernel is not vectorised over rays)")
+            else f"float32 bought no speed on the headline image ({h['speedup']:.2f}×: most of the kernel is "
+                 "scalar, where float and double arithmetic cost the same on this CPU; only its batches' sphere "
+                 "and box tests run on several rays at once)")
     spacing = float(np.spacing(np.float32(1e4)))
     return (f"{gain}, and its worst hard case, {worst['case']}, has {worst['share_off']:.0%} of pixels off by "
             f"more than 1/255 (float32 holds a coordinate near 10,000 to {spacing:.1g}).")

@@ -92,7 +92,9 @@ def speed_against_error(config: Config, log) -> list[dict]:
         rate = max(r["mrays_per_s"] for r in rows) * 1e6
         for r in rows:
             r["seconds_640x480"] = r["rays"] / (width * height) * 640 * 480 / rate
-        advice = errors.recommend(rows, lambda r: r["seconds_640x480"] <= config.live_seconds_640x480)
+        # advice in the model's precision: the float32 build is weighed in its own section
+        model = [r for r in rows if r["precision"] == "float64"]
+        advice = errors.recommend(model, lambda r: r["seconds_640x480"] <= config.live_seconds_640x480)
         front = set(id(rows[k]) for k in errors.pareto_front([(r["seconds"], r["rmse"]) for r in rows], errors.TIE))
         for r in rows:
             r["pareto"] = id(r) in front

@@ -190,6 +190,7 @@ def test_the_bench_runs_end_to_end_and_writes_its_report(tmp_path, capsys):
     assert far["share_off"] > 0.1 > next(x for x in cases if x["case"] == "ball on floor")["share_off"]
     for s in results["sweeps"]:
         assert {x["precision"] for x in s["rows"]} == {"float64", "float32"}
+        assert {s["advice"][k]["precision"] for k in ("live", "final")} == {"float64"}   # advice in the model's
     assert "float32 speed-up" in report and "float64 stays the default" in report
     assert "Speed probe (the default scene at 160×120" in report and results["headline_load"].probe is not None
 
