@@ -74,7 +74,8 @@ def main() -> None:
     args = parser.parse_args()
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, python {platform.python_version()}")
     scene = tracer.load_scene()
-    tracer.render(scene.with_settings(width=8, height=6))       # compile / load the kernel first
+    tracer.render(scene.with_settings(width=8, height=6))       # compile / load the kernels first: a
+    tracer.trace_pixel(scene.with_settings(width=8, height=6), 4, 3)   # compile in the run would outlast the render
 
     with Offscreen((1600, 900)) as target:
         print(f"GL: {target.ctx.info['GL_RENDERER']}")
