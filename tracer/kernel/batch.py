@@ -29,10 +29,10 @@ two agree to an ulp).
 
 import numpy as np
 
-from tracer.kernel.dispatch import cannot_rehit, hit_batch, shading_normal, surface
+from tracer.kernel.dispatch import cannot_rehit, hit_batch
 from tracer.kernel.rays import child_stop, primary_ray
-from tracer.kernel.shade import local_light, offset_size, reflect, refract, spawn
-from tracer.kernel.vec import INF, REAL, dot, inline, jit, mul, row3
+from tracer.kernel.shade import reflected, shade_hit, spawn, transmitted
+from tracer.kernel.vec import INF, REAL, inline, jit, row3
 from tracer.layout import (
     FP_BACKGROUND, M_IOR, M_KR, M_KT, O_KIND, PRIMARY, R_DEPTH, R_KIND, R_SKIP, R_TREE,
     R_WEIGHT, RAY_FIELDS, REFLECTED, TRANSMITTED,
@@ -157,13 +157,8 @@ def trace_run(packed, pixels, lo, hi, s0, s1, out, rows, pool, batch, hits, coun
                 _add_to_tree(batch, tree, bg, w)
                 continue
             o, d, t, part = _get3(batch, 0, k), _get3(batch, 3, k), hits[0, k], int(hits[2, k])
-            p, n_out = surface(packed, obj, part, o, d, t)
-            entering = dot(d, n_out) < 0.0
-            Ng = n_out if entering else mul(n_out, -1.0)     # the geometric normal, facing the ray
-            N = shading_normal(packed, obj, part, o, d, t, Ng)   # Ng itself but on a smooth mesh
-            eps = offset_size(packed, p, o, t)
-            local, _ = local_light(packed, obj, p, N, Ng, mul(d, -1.0), n_out, eps, -1, no_record, rc,
-                                   False, counts)
+            p, n_out, entering, Ng, N, eps, local, _ = shade_hit(packed, obj, part, o, d, t, -1, no_record, rc,
+                                                                  False, counts)
             _add_to_tree(batch, tree, local, w)
 
             # Secondary rays (slides 17–20), as trace_ray spawns them.
@@ -172,17 +167,13 @@ def trace_run(packed, pixels, lo, hi, s0, s1, out, rows, pool, batch, hits, coun
             if kt > 0.0:
                 ior = packed.mat[obj, M_IOR]
                 eta = 1.0 / ior if entering else ior
-                T, tir = refract(d, N, eta)
-                if not tir and dot(T, Ng) >= 0.0:          # a smooth normal bent T out of the solid
-                    T, tir = refract(d, Ng, eta)
+                T, tir = transmitted(d, N, Ng, eta)
                 if not tir and child_stop(packed, depth + 1, w * kt) == 0:
                     top = _push(pool, top, spawn(p, n_out, T, eps), T, w * kt, depth + 1, TRANSMITTED,
                                 cannot_rehit(packed, obj, T, n_out), tree)
             k_reflect = kr + kt if tir else kr
             if k_reflect > 0.0:
-                R = reflect(d, N)
-                if dot(R, Ng) <= 0.0:                      # a smooth normal bent R into the surface
-                    R = reflect(d, Ng)
+                R = reflected(d, N, Ng)
                 if child_stop(packed, depth + 1, w * k_reflect) == 0:
                     top = _push(pool, top, spawn(p, n_out, R, eps), R, w * k_reflect, depth + 1, REFLECTED,
                                 cannot_rehit(packed, obj, R, n_out), tree)

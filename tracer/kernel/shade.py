@@ -6,7 +6,7 @@ self-intersection rule (docs/model.md, robustness).
 
 import math
 
-from tracer.kernel.dispatch import cannot_rehit, crossings, occludes
+from tracer.kernel.dispatch import cannot_rehit, crossings, occludes, shading_normal, surface
 from tracer.kernel.vec import inline, dot, jit, madd, max_abs, mul, norm, put3, row3, sub, unit
 from tracer.layout import (
     FP_AMBIENT, FP_OFFSET, L_INTENSITY, L_POSITION, M_CHECKER, M_CHECKER_SIZE, M_COLOR,
@@ -180,3 +180,38 @@ def local_light(packed, obj, p, N, Ng, V, n_out, eps, node, shadows, rc, record,
             put3(rec, S_DIFFUSE, diffuse)
             put3(rec, S_SPECULAR, specular)
     return (r, g, b), od
+
+
+@inline
+def shade_hit(packed, obj, part, o, d, t, node, shadows, rc, record, counts):
+    """The ray o + t·d's hit on object ``obj`` shaded (slides 14, 25–26): the point p, its
+    outward normal, whether the ray enters the object, the geometric normal Ng facing the
+    ray, the shading normal N (Ng itself but on a smooth mesh), the offset of the rays that
+    leave p, and (I_local, Od)."""
+    p, n_out = surface(packed, obj, part, o, d, t)
+    entering = dot(d, n_out) < 0.0
+    Ng = n_out if entering else mul(n_out, -1.0)
+    N = shading_normal(packed, obj, part, o, d, t, Ng)
+    eps = offset_size(packed, p, o, t)
+    local, od = local_light(packed, obj, p, N, Ng, mul(d, -1.0), n_out, eps, node, shadows, rc, record, counts)
+    return p, n_out, entering, Ng, N, eps, local, od
+
+
+@jit
+def transmitted(d, N, Ng, eta):
+    """T for the incoming D (slides 19–20) and whether it is TIR: refracted about N, or
+    about Ng where a smooth normal N bent T out of the solid."""
+    T, tir = refract(d, N, eta)
+    if not tir and dot(T, Ng) >= 0.0:
+        T, tir = refract(d, Ng, eta)
+    return T, tir
+
+
+@jit
+def reflected(d, N, Ng):
+    """R for the incoming D (slide 18): about N, or about Ng where a smooth normal N bent R
+    into the surface."""
+    R = reflect(d, N)
+    if dot(R, Ng) <= 0.0:
+        R = reflect(d, Ng)
+    return R

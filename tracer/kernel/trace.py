@@ -19,10 +19,10 @@ import numpy as np
 from numba import njit, prange
 
 from tracer.kernel.batch import BATCH, trace_run, work_for  # noqa: F401 -- work_for: tracing's buffers
-from tracer.kernel.dispatch import cannot_rehit, first_hit, shading_normal, surface
+from tracer.kernel.dispatch import cannot_rehit, first_hit
 from tracer.kernel.rays import child_stop, primary_ray
-from tracer.kernel.shade import local_light, offset_size, reflect, refract, spawn
-from tracer.kernel.vec import REAL, OPTIONS, dot, inline, jit, mul, put3, row3
+from tracer.kernel.shade import reflected, shade_hit, spawn, transmitted
+from tracer.kernel.vec import REAL, OPTIONS, inline, jit, put3, row3
 from tracer.layout import (
     FP_AMBIENT, FP_BACKGROUND, M_IOR, M_KA, M_KR, M_KT, N_AMBIENT, N_DEPTH, N_DIRECTION, N_ENTERING,
     N_HIT, N_KIND, N_KR, N_KT, N_LOCAL, N_NORMAL, N_OBJECT, N_OD, N_ORIGIN, N_PARENT, N_PART, N_POINT,
@@ -94,13 +94,8 @@ def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
             if node >= 0:
                 nodes[node, N_STOP] = STOP_MISS
             continue
-        p, n_out = surface(packed, obj, part, o, d, t)
-        entering = dot(d, n_out) < 0.0
-        Ng = n_out if entering else mul(n_out, -1.0)     # the geometric normal, facing the ray
-        N = shading_normal(packed, obj, part, o, d, t, Ng)   # Ng itself but on a smooth mesh
-        eps = offset_size(packed, p, o, t)
-        local, od = local_light(packed, obj, p, N, Ng, mul(d, -1.0), n_out, eps, node, shadows, rc,
-                                record and node >= 0, counts)
+        p, n_out, entering, Ng, N, eps, local, od = shade_hit(packed, obj, part, o, d, t, node, shadows, rc,
+                                                              record and node >= 0, counts)
         r, g, b = r + w * local[0], g + w * local[1], b + w * local[2]
 
         # Secondary rays (slides 17–20); the transmitted one is pushed first so
@@ -110,9 +105,7 @@ def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
         if kt > 0.0:
             ior = packed.mat[obj, M_IOR]
             eta = 1.0 / ior if entering else ior
-            T, tir = refract(d, N, eta)
-            if not tir and dot(T, Ng) >= 0.0:          # a smooth normal bent T out of the solid
-                T, tir = refract(d, Ng, eta)
+            T, tir = transmitted(d, N, Ng, eta)
             if not tir:
                 why = child_stop(packed, depth + 1, w * kt)
                 if why == 0:
@@ -121,9 +114,7 @@ def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
                 stop = why
         k_reflect = kr + kt if tir else kr
         if k_reflect > 0.0:
-            R = reflect(d, N)
-            if dot(R, Ng) <= 0.0:                      # a smooth normal bent R into the surface
-                R = reflect(d, Ng)
+            R = reflected(d, N, Ng)
             why = child_stop(packed, depth + 1, w * k_reflect)
             if why == 0:
                 top = _push(stack, top, spawn(p, n_out, R, eps), R, w * k_reflect, depth + 1,
