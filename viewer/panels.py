@@ -247,9 +247,9 @@ def progress_line(state, timing: bool = True) -> None:
     rate = f"{p.rays_per_second / 1e6:.1f} Mrays/s  " if timing else ""
     overlay = f"{p.pass_name}  {100 * p.fraction:.0f}%  {rate}{left}"
     if p.state == "starting":            # as short as a narrow or projected pane needs (the bar cuts text)
-        long = "loading the tracer (its first run on a machine compiles it: about 25 s)"
+        long = "loading the tracer (its first run on a machine compiles it: about 30 s)"
         fits = imgui.calc_text_size(long).x + 2 * imgui.get_style().frame_padding.x <= imgui.get_content_region_avail().x
-        overlay = long if fits else "loading the tracer (first run: ~25 s)"
+        overlay = long if fits else "loading the tracer (first run: ~30 s)"
     imgui.progress_bar(p.fraction, imgui.ImVec2(-1, 0), overlay)
     if state.tracing and state.pixel is not None:
         imgui.text_wrapped(f"tracing pixel ({state.pixel[0]}, {state.pixel[1]})...   arrows: step the pixel")

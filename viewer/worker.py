@@ -87,7 +87,7 @@ class LatestWorker:
 
     def close(self) -> None:
         """Drop the waiting jobs and wait for the running one (a tree: milliseconds; the
-        kernel's first compile, if under way: ~25 s); safe to call twice."""
+        kernel's first compile, if under way: ~30 s); safe to call twice."""
         with self._cond:
             self._closing = True
             self._waiting.clear()

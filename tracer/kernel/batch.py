@@ -21,7 +21,7 @@ are taken in differs, and that order depends on the other pixels in the run. So 
 pixel's value does not, each tree's sum is kept with its rounding error (TwoSum,
 Knuth), and rounded once when the tree is done: the sum of its terms correctly
 rounded, whatever their order (the terms are never negative, so the one exception is
-an exact sum within ~1e-30 of a rounding midpoint). A pixel's samples are then added
+an exact sum within ~1e-30, relative, of a rounding midpoint). A pixel's samples are then added
 in sample order, as a progressive render adds its passes. The ray trees a pixel
 records come from ``trace_ray``, whose sum adds the same terms in its own order (the
 two agree to an ulp).
