@@ -56,18 +56,29 @@ def test_thread_count_changes_nothing():
         images = []
         for n in sorted({1, threads}):
             numba.set_num_threads(n)
-            assert tracing.chunk_count(5) % n == 0
             images.append(tracer.render(scene).image)
     finally:
         numba.set_num_threads(threads)
     assert all(np.array_equal(image, images[0]) for image in images)
 
 
-def test_chunks_are_a_multiple_of_the_threads_at_every_depth():
-    threads = numba.get_num_threads()
-    for depth in (0, 5, 64, 10_000, 1_000_000):
-        chunks = tracing.chunk_count(depth)
-        assert chunks >= threads and chunks % threads == 0
+@pytest.mark.parametrize("workers", [1, 2, 3, 7])
+def test_every_run_is_traced_once_whatever_the_workers(workers):
+    """The kernel's workers take runs of pixels from one shared counter: whatever their
+    number (more than the threads, here, as fewer), each run is traced exactly once."""
+    scene = tracer.load_scene(SCENES / "whitted.toml").with_settings(width=37, height=21, max_depth=3)
+    packed = pack(scene)
+    expected, expected_counts = tracing.render_pixels(packed, tracing.all_pixels(37, 21), 0, 1)
+    k = tracing.kernel()
+    pixels = tracing.all_pixels(37, 21)
+    out = np.full((len(pixels), 3), np.nan)
+    counts = np.zeros((workers, 16), np.int64)
+    next_run = np.zeros(1, np.int64)
+    k.render_pixels(packed, pixels, 0, 1, out, np.arange(len(pixels)), *k.work_for(3, workers), counts, next_run)
+    assert np.array_equal(out, expected)
+    assert np.array_equal(counts[:, :4].sum(axis=0), expected_counts)
+    runs = -(-len(pixels) // k.BATCH)
+    assert next_run[0] == runs + workers        # each worker took one number past the last run
 
 
 def test_rows_must_match_the_pixels():

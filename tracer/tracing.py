@@ -100,21 +100,6 @@ def _announce_compile(what: str, run, stream=None):
     return result
 
 
-#: Bytes of ray pools one render may hold: a chunk's pool grows with max_depth
-#: (kernel.batch.pool_size), so deep renders use fewer chunks (never fewer than
-#: threads). A run of pixels is traced within its chunk, so the chunks change nothing
-#: in the image.
-WORK_BYTES = 256 * 2**20
-
-
-def chunk_count(max_depth: int = 0) -> int:
-    """Chunks of the image kernel's loop: 32 a thread, fewer for deep pools, and a
-    multiple of the threads (the kernel deals them out so thread t gets every t-th)."""
-    threads = _threads()
-    per_chunk = sum(a.nbytes for a in kernel().work_for(max_depth, 1))
-    return threads * max(1, min(32, WORK_BYTES // per_chunk // threads))
-
-
 def _threads() -> int:
     import numba  # noqa: PLC0415
     return numba.get_num_threads()
@@ -137,13 +122,15 @@ def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int,
         raise ValueError(f"rows must give one row for each of the {len(pixels)} pixels, got shape {rows.shape}")
     out = np.empty((len(pixels), 3))          # the kernel writes every row
     max_depth = int(packed.ip[L.IP_MAX_DEPTH])
-    chunks = chunk_count(max_depth)
-    work = k.work_for(max_depth, chunks)
-    counts = np.zeros((chunks, 7), np.int64)  # rays by kind (4), then the unused recording counters
+    workers = _threads()                      # one a thread: each takes the next run of pixels left
+    work = k.work_for(max_depth, workers)
+    # rays by kind (4), then the unused recording counters: 16 a row, so two threads never share a cache line
+    counts = np.zeros((workers, 16), np.int64)
     what = "image" if precision == "float64" else f"{precision} image"
     if what not in _compiled:
-        _announce_compile(what, lambda: k.render_pixels(packed, pixels[:0], 0, 0, out[:0], rows[:0], *work, counts, 1))
-    k.render_pixels(packed, pixels, s0, s1, out, rows, *work, counts, _threads())
+        _announce_compile(what, lambda: k.render_pixels(packed, pixels[:0], 0, 0, out[:0], rows[:0], *work, counts,
+                                                        np.zeros(1, np.int64)))
+    k.render_pixels(packed, pixels, s0, s1, out, rows, *work, counts, np.zeros(1, np.int64))
     return out, counts[:, :4].sum(axis=0)
 
 

@@ -60,11 +60,12 @@ def pool_size(max_depth: int) -> int:
     return BATCH * 2 * max(max_depth, 1)
 
 
-def work_for(max_depth: int, chunks: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """What each of ``chunks`` runs at a time works in: its ray pool (a ray a row), its
-    batch (a ray a column, and the pixel sums) and the batch's hits (t, object, part)."""
-    return (np.empty((chunks, pool_size(max_depth), RAY_FIELDS), REAL),
-            np.empty((chunks, _BATCH_ROWS, BATCH), REAL), np.empty((chunks, 3, BATCH), REAL))
+def work_for(max_depth: int, workers: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What each of ``workers`` tracing runs at once works in: its ray pool (a ray a
+    row), its batch (a ray a column, and the pixel sums) and the batch's hits (t,
+    object, part)."""
+    return (np.empty((workers, pool_size(max_depth), RAY_FIELDS), REAL),
+            np.empty((workers, _BATCH_ROWS, BATCH), REAL), np.empty((workers, 3, BATCH), REAL))
 
 
 @inline

@@ -18,6 +18,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from tracer.kernel.atomic import take
 from tracer.kernel.batch import BATCH, trace_run, work_for  # noqa: F401 -- work_for: tracing's buffers
 from tracer.kernel.dispatch import cannot_rehit, first_hit
 from tracer.kernel.rays import child_stop, primary_ray
@@ -36,11 +37,10 @@ _WEIGHT, _DEPTH, _KIND, _PARENT, _TIR, _SKIP = 6, 7, 8, 9, 10, 11
 _STACK_FIELDS = 12
 
 
-def stack_for(max_depth: int, chunks: int = 0) -> np.ndarray:
-    """The ray stack of one pixel's tree (or of each of ``chunks`` parallel chunks):
-    depth first, it never holds more than max_depth + 2 rays."""
-    shape = (2 * max_depth + 4, _STACK_FIELDS)
-    return np.empty((chunks, *shape) if chunks else shape, REAL)
+def stack_for(max_depth: int) -> np.ndarray:
+    """The ray stack of one pixel's recorded tree: depth first, it never holds more
+    than max_depth + 2 rays."""
+    return np.empty((2 * max_depth + 4, _STACK_FIELDS), REAL)
 
 
 @inline
@@ -169,26 +169,26 @@ _RUN = BATCH
 
 
 @njit(parallel=True, **OPTIONS)
-def render_pixels(packed, pixels, s0, s1, out, rows, pools, batches, hits, counts, threads):
+def render_pixels(packed, pixels, s0, s1, out, rows, pools, batches, hits, counts, next_run):
     """Trace samples s0..s1−1 of each (i, j) in ``pixels`` into ``out`` (sums): pixel
     k's into row ``rows[k]`` of it.
 
-    The pixels go in runs of _RUN neighbours (each traced by batch.trace_run), dealt
-    out round-robin over ``len(pools)`` chunks; chunk c works in ``pools[c]``,
-    ``batches[c]`` and ``hits[c]`` (batch.work_for) and adds its rays by kind to
-    ``counts[c]``. prange hands each of the ``threads`` threads a block of consecutive
-    loop indices, so the index is turned into a chunk such that thread t gets the
-    chunks ≡ t (mod threads), and so the runs ≡ t: neighbouring runs go to different
-    threads, whatever the pixels' order, and each gets sky and objects alike (chunks a
-    multiple of threads, as tracing.chunk_count makes them; else chunk = index). Nothing
-    is allocated here (see vec.OPTIONS).
+    The pixels go in runs of _RUN neighbours, each traced by batch.trace_run. Each of
+    ``len(pools)`` workers (one a thread) takes the next run nobody has taken
+    (``next_run[0]``, counted atomically) until none is left, so a thread that the
+    machine slows, or that drew the harder pixels, takes fewer of them; worker w works
+    in ``pools[w]``, ``batches[w]`` and ``hits[w]`` (batch.work_for) and adds its rays by
+    kind to ``counts[w]``. A run is the same pixels whichever worker takes it, and is
+    traced the same way, so the image is the same to the bit. Nothing is allocated here
+    (see vec.OPTIONS).
     """
-    chunks = pools.shape[0]
     n = pixels.shape[0]
-    per_thread = chunks // threads if threads > 0 and chunks % threads == 0 else chunks
-    for q in prange(chunks):
-        c = (q % per_thread) * (chunks // per_thread) + q // per_thread
-        rc = counts[c, 4:]
-        for start in range(c * _RUN, n, chunks * _RUN):
-            trace_run(packed, pixels, start, min(start + _RUN, n), s0, s1, out, rows, pools[c], batches[c], hits[c],
-                      counts[c], rc)
+    runs = (n + _RUN - 1) // _RUN
+    for w in prange(pools.shape[0]):
+        rc = counts[w, 4:]
+        run = take(next_run)
+        while run < runs:
+            start = run * _RUN
+            trace_run(packed, pixels, start, min(start + _RUN, n), s0, s1, out, rows, pools[w], batches[w], hits[w],
+                      counts[w], rc)
+            run = take(next_run)
