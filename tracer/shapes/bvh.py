@@ -69,22 +69,31 @@ def _bin(x, low, extent):
 
 
 @njit(cache=True)
+def _empty(lo, hi):
+    """lo, hi ← the empty box (+inf, −inf), in place."""
+    for axis in range(3):
+        lo[axis], hi[axis] = np.inf, -np.inf
+
+
+@njit(cache=True)
 def _build(lo, hi, centroid):
     """Top-down binned SAH over the triangles' boxes (lo, hi) and centroids.
 
     Returns the node boxes, each node's (left, right) children (−1, −1 for a leaf),
     its (first, count) into ``order``, and ``order``. Children are made after their
-    parent, so a node's index is below its children's.
+    parent, so a node's index is below its children's. Written element by element, not
+    with whole-array assignments: numba compiles each of those into broadcasting code of
+    its own, and with them this function's first compile took 5.3 s instead of 1.9.
     """
     n = lo.shape[0]
     order = np.arange(n)
     cap = 2 * n + 1
     box_lo, box_hi = np.empty((cap, 3)), np.empty((cap, 3))
-    child = -np.ones((cap, 2), np.int64)
+    child = np.full((cap, 2), -1, np.int64)
     span = np.zeros((cap, 2), np.int64)
     todo = np.empty((cap, 4), np.int64)        # node, first, count, depth
     nodes, top = 1, 1
-    todo[0] = (0, 0, n, 0)
+    todo[0, 0], todo[0, 1], todo[0, 2], todo[0, 3] = 0, 0, n, 0
     bin_lo, bin_hi = np.empty((BINS, 3)), np.empty((BINS, 3))
     right_lo, right_hi = np.empty((BINS, 3)), np.empty((BINS, 3))   # boxes of bins b.. BINS−1
     bin_n = np.empty(BINS, np.int64)
@@ -92,15 +101,16 @@ def _build(lo, hi, centroid):
     l_lo, l_hi = np.empty(3), np.empty(3)
     while top > 0:
         top -= 1
-        node, first, count, depth = todo[top]
-        b_lo[:], b_hi[:] = np.inf, -np.inf
-        c_lo[:], c_hi[:] = np.inf, -np.inf
+        node, first, count, depth = todo[top, 0], todo[top, 1], todo[top, 2], todo[top, 3]
+        _empty(b_lo, b_hi)
+        _empty(c_lo, c_hi)
         for m in range(first, first + count):
             k = order[m]
             _grow(b_lo, b_hi, lo[k], hi[k])
             _grow(c_lo, c_hi, centroid[k], centroid[k])
-        box_lo[node], box_hi[node] = b_lo, b_hi
-        span[node] = (first, count)
+        for axis in range(3):
+            box_lo[node, axis], box_hi[node, axis] = b_lo[axis], b_hi[axis]
+        span[node, 0], span[node, 1] = first, count
         if count <= LEAF or depth >= MAX_DEPTH:
             continue
         best_cost, best_axis, best_split = count * _area(b_lo, b_hi), -1, 0
@@ -108,18 +118,21 @@ def _build(lo, hi, centroid):
             extent = c_hi[axis] - c_lo[axis]
             if extent <= 0.0:
                 continue
-            bin_n[:] = 0
-            bin_lo[:], bin_hi[:] = np.inf, -np.inf
+            for b in range(BINS):
+                bin_n[b] = 0
+                _empty(bin_lo[b], bin_hi[b])
             for m in range(first, first + count):
                 k = order[m]
                 b = _bin(centroid[k, axis], c_lo[axis], extent)
                 bin_n[b] += 1
                 _grow(bin_lo[b], bin_hi[b], lo[k], hi[k])
-            right_lo[BINS - 1], right_hi[BINS - 1] = bin_lo[BINS - 1], bin_hi[BINS - 1]
+            _empty(right_lo[BINS - 1], right_hi[BINS - 1])
+            _grow(right_lo[BINS - 1], right_hi[BINS - 1], bin_lo[BINS - 1], bin_hi[BINS - 1])
             for b in range(BINS - 2, -1, -1):
-                right_lo[b], right_hi[b] = right_lo[b + 1], right_hi[b + 1]
+                _empty(right_lo[b], right_hi[b])
+                _grow(right_lo[b], right_hi[b], right_lo[b + 1], right_hi[b + 1])
                 _grow(right_lo[b], right_hi[b], bin_lo[b], bin_hi[b])
-            l_lo[:], l_hi[:] = np.inf, -np.inf
+            _empty(l_lo, l_hi)
             nl = 0
             for split in range(1, BINS):
                 _grow(l_lo, l_hi, bin_lo[split - 1], bin_hi[split - 1])
@@ -141,9 +154,10 @@ def _build(lo, hi, centroid):
                 order[i], order[j] = order[j], order[i]
                 j -= 1
         left = i - first
-        child[node] = (nodes, nodes + 1)
-        todo[top] = (nodes, first, left, depth + 1)
-        todo[top + 1] = (nodes + 1, first + left, count - left, depth + 1)
+        child[node, 0], child[node, 1] = nodes, nodes + 1
+        todo[top, 0], todo[top, 1], todo[top, 2], todo[top, 3] = nodes, first, left, depth + 1
+        todo[top + 1, 0], todo[top + 1, 1], todo[top + 1, 2], todo[top + 1, 3] = (nodes + 1, first + left,
+                                                                                  count - left, depth + 1)
         top += 2
         nodes += 2
     return box_lo[:nodes], box_hi[:nodes], child[:nodes], span[:nodes], order
@@ -157,17 +171,18 @@ def _collapse(child, box_lo, box_hi, span):
     it has room. Wide nodes are numbered depth first, so a subtree lies together.
 
     Returns each wide node's binary members (−1 for an empty slot); a member that is a
-    leaf holds triangles, one that is inner is the next wide node down.
+    leaf holds triangles, one that is inner is the next wide node down. Element by
+    element, as :func:`_build`.
     """
     cap = max(child.shape[0] // 2, 1)            # at most one wide node per binary inner node
-    members = -np.ones((cap, WIDTH), np.int64)
-    below = -np.ones((cap, WIDTH), np.int64)     # the wide node an inner member became
+    members = np.full((cap, WIDTH), -1, np.int64)
+    below = np.full((cap, WIDTH), -1, np.int64)  # the wide node an inner member became
     todo = np.empty((cap, 3), np.int64)          # binary node, parent wide node, its slot
-    todo[0] = (0, -1, 0)
+    todo[0, 0], todo[0, 1], todo[0, 2] = 0, -1, 0
     top, wide = 1, 0
     while top > 0:
         top -= 1
-        start, parent, slot = todo[top]
+        start, parent, slot = todo[top, 0], todo[top, 1], todo[top, 2]
         if parent >= 0:
             below[parent, slot] = wide
         node, wide = wide, wide + 1
@@ -186,7 +201,7 @@ def _collapse(child, box_lo, box_hi, span):
         for k in range(size - 1, -1, -1):        # pushed last to first: slot 0 numbered next
             m = members[node, k]
             if child[m, 0] >= 0:
-                todo[top] = (m, node, k)
+                todo[top, 0], todo[top, 1], todo[top, 2] = m, node, k
                 top += 1
     return members[:wide], below[:wide]
 
