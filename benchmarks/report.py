@@ -78,9 +78,9 @@ def machine_section(r: dict) -> list[str]:
     p = r["parallel"]
     n = p["threads"]
     lines += [f"Parallel check (headline image): {n} threads trace it {p['speedup']:.2f}× as fast as 1 "
-              f"(ideal {n}×); launching the kernel on one pixel takes {p['launch_ms']:.2f} ms with {n} threads "
-              f"and {p[1]['launch'].median * 1e3:.3f} ms with 1 (a launch that waits milliseconds waits for a "
-              "busy core).", ""]
+              f"(ideal {n}×); the smallest call that uses them all ({p.get('launch_pixels', 1):,} pixels) takes "
+              f"{p['launch_ms']:.2f} ms with {n} threads and {p[1]['launch'].median * 1e3:.2f} ms with 1 (a call "
+              "that waits milliseconds waits for a busy core).", ""]
     c = r["compile"]
     rows = []
     if c["cold"]:

@@ -4,7 +4,7 @@
   tracer and renders a tiny image, which compiles the kernel; a second one with that
   cache loads it. Both are timed apart from any tracing.
 * Parallel check: on a shared machine a kernel thread may wait for a core. The same
-  image is traced with one thread and with all; a one-pixel call shows the launch cost.
+  image is traced with one thread and with all; the smallest call on all threads shows the launch cost.
 """
 
 from __future__ import annotations
@@ -58,8 +58,9 @@ def _kernel_cache() -> str:
 
 
 def parallel_check(scene, repeats: int) -> dict:
-    """The image traced with 1 thread and with all (medians of ``repeats``), and one pixel's
-    launch cost with each: a launch that waits milliseconds waits for a busy core."""
+    """The image traced with 1 thread and with all (medians of ``repeats``), and, with
+    each, the smallest call that uses them all (tracing.RUNS_PER_WORKER runs of 64 pixels
+    a thread): a call that waits milliseconds waits for a busy core."""
     import numba  # noqa: PLC0415
 
     from benchmarks.sweep import SceneTracer, Setting  # noqa: PLC0415
@@ -69,7 +70,8 @@ def parallel_check(scene, repeats: int) -> dict:
     setting = Setting(spp=1, max_depth=scene.render.max_depth)
     packed = tr.packed_for(setting)
     threads = numba.get_num_threads()
-    out = {"threads": threads}
+    smallest = tr.pixels[:tracing.RUNS_PER_WORKER * 64 * threads]   # the smallest call that uses every thread
+    out = {"threads": threads, "launch_pixels": len(smallest)}
     try:
         for n in sorted({1, threads}):
             numba.set_num_threads(n)
@@ -78,7 +80,7 @@ def parallel_check(scene, repeats: int) -> dict:
                 image.runs.append(tr.render(setting)[2])
             for _ in range(20):
                 start = time.perf_counter()
-                tracing.render_pixels(packed, tr.pixels[:1], 0, 1)
+                tracing.render_pixels(packed, smallest, 0, 1)
                 launch.runs.append(time.perf_counter() - start)
             out[n] = {"image": image, "launch": launch}
     finally:

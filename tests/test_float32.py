@@ -22,7 +22,7 @@ from tracer.kernel import vec
 tracer.render(tracer.load_scene().with_settings(width=4, height=3), precision="float32")
 control = numba.njit(vec.dot.py_func)
 control((1.0, 2.0, 3.0), (4.0, 5.0, 6.0))
-print(json.dumps({"single": single.double_operations(trace.render_pixels),
+print(json.dumps({"single": single.double_operations(trace.render_runs),
                   "control": single.double_operations(control)}))
 """
 

@@ -10,6 +10,7 @@ and chunking must give the same image to the bit.
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import numba
@@ -74,11 +75,36 @@ def test_every_run_is_traced_once_whatever_the_workers(workers):
     out = np.full((len(pixels), 3), np.nan)
     counts = np.zeros((workers, 16), np.int64)
     next_run = np.zeros(1, np.int64)
-    k.render_pixels(packed, pixels, 0, 1, out, np.arange(len(pixels)), *k.work_for(3, workers), counts, next_run)
+    work = k.work_for(3, workers)
+    tracing._side_by_side(lambda w: k.render_runs(packed, pixels, 0, 1, out, np.arange(len(pixels)), *work, counts,
+                                                  next_run, w), workers)
     assert np.array_equal(out, expected)
     assert np.array_equal(counts[:, :4].sum(axis=0), expected_counts)
     runs = -(-len(pixels) // k.BATCH)
     assert next_run[0] == runs + workers        # each worker took one number past the last run
+
+
+def test_a_call_spreads_over_threads_only_when_each_gets_several_runs():
+    threads = numba.get_num_threads()
+    run = 64 * tracing.RUNS_PER_WORKER                  # pixels a worker must have
+    assert tracing.workers_for(1) == 1
+    assert tracing.workers_for(run * threads) == threads
+    assert tracing.workers_for(run * threads * 100) == threads
+    if threads > 1:
+        assert tracing.workers_for(run * 2 - 64) == 1          # one run short of two workers' worth
+
+
+def test_the_workers_run_in_threads_of_their_own_at_once():
+    started, both = [], threading.Barrier(3, timeout=10)
+
+    def job(w):
+        started.append((w, threading.get_ident()))
+        both.wait()                                      # returns only once all three jobs are running
+
+    tracing._side_by_side(job, 3)
+    assert sorted(w for w, _ in started) == [0, 1, 2]
+    assert len({ident for _, ident in started}) == 3
+    assert dict(started)[0] == threading.get_ident()    # worker 0 is the caller's thread
 
 
 def test_rows_must_match_the_pixels():

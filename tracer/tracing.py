@@ -11,6 +11,7 @@ import functools
 import sys
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -101,8 +102,46 @@ def _announce_compile(what: str, run, stream=None):
 
 
 def _threads() -> int:
+    """The threads an image is traced on: numba's setting (``NUMBA_NUM_THREADS``, or
+    ``numba.set_num_threads`` in the calling thread), all the cores by default."""
     import numba  # noqa: PLC0415
     return numba.get_num_threads()
+
+
+#: Runs of pixels (kernel.batch.BATCH each) a worker thread must have for a call to
+#: start one: waking a thread takes ~50 µs here, a run of the Whitted image 10-50 µs.
+RUNS_PER_WORKER = 4
+
+
+def workers_for(pixels: int) -> int:
+    """The threads :func:`render_pixels` traces ``pixels`` pixels on: all of them, but at
+    least RUNS_PER_WORKER runs each (a small call stays in the calling thread)."""
+    from tracer.kernel.batch import BATCH  # noqa: PLC0415 -- numba only when tracing
+    return max(1, min(_threads(), -(-pixels // BATCH) // RUNS_PER_WORKER))
+
+
+_helpers: dict[int, ThreadPoolExecutor] = {}
+_helpers_lock = threading.Lock()
+
+
+def _side_by_side(job, workers: int) -> None:
+    """``job(w)`` for w = 0..workers−1 at once: w = 0 in this thread, the others in a pool
+    of threads kept for the next call. The kernel does not hold the GIL (nogil), so
+    Python threads run it in parallel; numba's own parallel loop would do the same, but
+    it made the image kernel's first compile ~7 s longer (docs/speed.md)."""
+    if workers == 1:
+        job(0)
+        return
+    with _helpers_lock:
+        pool = _helpers.get(workers)
+        if pool is None:
+            pool = _helpers[workers] = ThreadPoolExecutor(workers - 1, thread_name_prefix="raytree-kernel")
+    others = [pool.submit(job, w) for w in range(1, workers)]
+    try:
+        job(0)
+    finally:
+        for other in others:
+            other.result()
 
 
 def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int,
@@ -122,15 +161,16 @@ def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int,
         raise ValueError(f"rows must give one row for each of the {len(pixels)} pixels, got shape {rows.shape}")
     out = np.empty((len(pixels), 3))          # the kernel writes every row
     max_depth = int(packed.ip[L.IP_MAX_DEPTH])
-    workers = _threads()                      # one a thread: each takes the next run of pixels left
+    workers = workers_for(len(pixels))        # each takes the next run of pixels left
     work = k.work_for(max_depth, workers)
     # rays by kind (4), then the unused recording counters: 16 a row, so two threads never share a cache line
     counts = np.zeros((workers, 16), np.int64)
+    next_run = np.zeros(1, np.int64)
     what = "image" if precision == "float64" else f"{precision} image"
     if what not in _compiled:
-        _announce_compile(what, lambda: k.render_pixels(packed, pixels[:0], 0, 0, out[:0], rows[:0], *work, counts,
-                                                        np.zeros(1, np.int64)))
-    k.render_pixels(packed, pixels, s0, s1, out, rows, *work, counts, np.zeros(1, np.int64))
+        _announce_compile(what, lambda: k.render_runs(packed, pixels[:0], 0, 0, out[:0], rows[:0], *work, counts,
+                                                      np.zeros(1, np.int64), 0))
+    _side_by_side(lambda w: k.render_runs(packed, pixels, s0, s1, out, rows, *work, counts, next_run, w), workers)
     return out, counts[:, :4].sum(axis=0)
 
 

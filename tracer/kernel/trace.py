@@ -7,7 +7,7 @@ w·background for each ray that leaves the scene, where w is the product of the
 k's along the path (the ray's weight). ``trace_ray`` walks one pixel's tree with an
 explicit stack in that form, so deep trees (TIR trapped in a ball, two facing
 mirrors) never hit a recursion limit, and with ``record`` on writes every ray to the
-ray-tree arrays (a clicked pixel's tree). The image kernel, :func:`render_pixels`,
+ray-tree arrays (a clicked pixel's tree). The image kernel, :func:`render_runs`,
 takes the same sum over many pixels' trees at once, a batch of rays at a time
 (:mod:`tracer.kernel.batch`), with the same functions for every hit, shadow ray and
 child: a pixel's tree and its value in the image agree to the last bits.
@@ -16,14 +16,13 @@ child: a pixel's tree and its value in the image agree to the last bits.
 import math
 
 import numpy as np
-from numba import njit, prange
 
 from tracer.kernel.atomic import take
 from tracer.kernel.batch import BATCH, trace_run, work_for  # noqa: F401 -- work_for: tracing's buffers
 from tracer.kernel.dispatch import cannot_rehit, first_hit
 from tracer.kernel.rays import child_stop, primary_ray
 from tracer.kernel.shade import reflected, shade_hit, spawn, transmitted
-from tracer.kernel.vec import REAL, OPTIONS, inline, jit, put3, row3
+from tracer.kernel.vec import REAL, inline, jit, put3, row3
 from tracer.layout import (
     FP_AMBIENT, FP_BACKGROUND, M_IOR, M_KA, M_KR, M_KT, N_AMBIENT, N_DEPTH, N_DIRECTION, N_ENTERING,
     N_HIT, N_KIND, N_KR, N_KT, N_LOCAL, N_NORMAL, N_OBJECT, N_OD, N_ORIGIN, N_PARENT, N_PART, N_POINT,
@@ -168,27 +167,27 @@ def trace_pixel(packed, i, j, s0, s1, stack, nodes, shadows, rc, record, counts)
 _RUN = BATCH
 
 
-@njit(parallel=True, **OPTIONS)
-def render_pixels(packed, pixels, s0, s1, out, rows, pools, batches, hits, counts, next_run):
-    """Trace samples s0..s1−1 of each (i, j) in ``pixels`` into ``out`` (sums): pixel
-    k's into row ``rows[k]`` of it.
+@jit
+def render_runs(packed, pixels, s0, s1, out, rows, pools, batches, hits, counts, next_run, w):
+    """Worker w's share of tracing samples s0..s1−1 of each (i, j) in ``pixels`` into
+    ``out`` (sums): pixel k's into row ``rows[k]`` of it.
 
-    The pixels go in runs of _RUN neighbours, each traced by batch.trace_run. Each of
-    ``len(pools)`` workers (one a thread) takes the next run nobody has taken
-    (``next_run[0]``, counted atomically) until none is left, so a thread that the
-    machine slows, or that drew the harder pixels, takes fewer of them; worker w works
-    in ``pools[w]``, ``batches[w]`` and ``hits[w]`` (batch.work_for) and adds its rays by
-    kind to ``counts[w]``. A run is the same pixels whichever worker takes it, and is
-    traced the same way, so the image is the same to the bit. Nothing is allocated here
-    (see vec.OPTIONS).
+    The pixels go in runs of _RUN neighbours, each traced by batch.trace_run. Each
+    worker (tracing.render_pixels starts one a thread, all on the same ``next_run``)
+    takes the next run nobody has taken (``next_run[0]``, counted atomically) until none
+    is left, so a thread that the machine slows, or that drew the harder pixels, takes
+    fewer of them. Worker w works in ``pools[w]``, ``batches[w]`` and ``hits[w]``
+    (batch.work_for) and adds its rays by kind to ``counts[w]``. A run is the same
+    pixels whichever worker takes it, and is traced the same way, so the image is the
+    same to the bit. Nothing is allocated here (see vec.OPTIONS), and the GIL is not
+    held, so the workers run side by side.
     """
     n = pixels.shape[0]
     runs = (n + _RUN - 1) // _RUN
-    for w in prange(pools.shape[0]):
-        rc = counts[w, 4:]
+    rc = counts[w, 4:]
+    run = take(next_run)
+    while run < runs:
+        start = run * _RUN
+        trace_run(packed, pixels, start, min(start + _RUN, n), s0, s1, out, rows, pools[w], batches[w], hits[w],
+                  counts[w], rc)
         run = take(next_run)
-        while run < runs:
-            start = run * _RUN
-            trace_run(packed, pixels, start, min(start + _RUN, n), s0, s1, out, rows, pools[w], batches[w], hits[w],
-                      counts[w], rc)
-            run = take(next_run)
