@@ -109,8 +109,9 @@ def _threads() -> int:
 
 
 #: Runs of pixels (kernel.batch.BATCH each) a worker thread must have for a call to
-#: start one: waking a thread takes ~50 µs here, a run of the Whitted image 10-50 µs.
-RUNS_PER_WORKER = 4
+#: start one: waking a thread takes 50-100 µs here, a run of the Whitted image 10-50 µs
+#: (with 4 runs a thread, 512 sky-heavy pixels took 0.15 ms on 2 threads, 0.07 on 1).
+RUNS_PER_WORKER = 8
 
 
 def workers_for(pixels: int) -> int:
