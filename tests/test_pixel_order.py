@@ -10,6 +10,8 @@ and chunking must give the same image to the bit.
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import threading
 from pathlib import Path
 
@@ -105,6 +107,27 @@ def test_the_workers_run_in_threads_of_their_own_at_once():
     assert sorted(w for w, _ in started) == [0, 1, 2]
     assert len({ident for _, ident in started}) == 3
     assert dict(started)[0] == threading.get_ident()    # worker 0 is the caller's thread
+
+
+def _render_sum(scene, queue):
+    queue.put(float(tracer.render(scene).image.sum()))
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="no fork on this platform")
+def test_a_forked_child_renders_on_threads_of_its_own():
+    """The kernel's helper threads are not in a forked child: it must start its own, not
+    wait forever on its parent's (it did, before tracing.py cleared them at fork)."""
+    scene = tracer.load_scene(SCENES / "whitted.toml").with_settings(width=64, height=48)
+    parent = float(tracer.render(scene).image.sum())          # the parent's helper threads exist now
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    child = context.Process(target=_render_sum, args=(scene, queue))
+    child.start()
+    child.join(60)
+    if child.is_alive():
+        child.kill()
+        pytest.fail("the forked child's render hung")
+    assert child.exitcode == 0 and queue.get(timeout=5) == parent
 
 
 def test_rows_must_match_the_pixels():

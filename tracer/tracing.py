@@ -8,6 +8,7 @@ disk); that is announced on stderr instead of passing in silence.
 from __future__ import annotations
 
 import functools
+import os
 import sys
 import threading
 import time
@@ -123,6 +124,8 @@ def workers_for(pixels: int) -> int:
 
 _helpers: dict[int, ThreadPoolExecutor] = {}
 _helpers_lock = threading.Lock()
+# A forked child has none of its parent's threads: it starts pools of its own.
+os.register_at_fork(after_in_child=_helpers.clear)
 
 
 def _side_by_side(job, workers: int) -> None:
