@@ -83,7 +83,7 @@ def _build(lo, hi, centroid):
     its (first, count) into ``order``, and ``order``. Children are made after their
     parent, so a node's index is below its children's. Written element by element, not
     with whole-array assignments: numba compiles each of those into broadcasting code of
-    its own, and with them this function's first compile took 5.3 s instead of 1.9.
+    its own, and with them this function's first compile took 4.8-5.3 s instead of 2.4.
     """
     n = lo.shape[0]
     order = np.arange(n)
