@@ -9,6 +9,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib import ticker  # noqa: E402
 
 from benchmarks.errors import STEP, TIE, pareto_front, shown  # noqa: E402
 
@@ -16,6 +17,50 @@ from benchmarks.errors import STEP, TIE, pareto_front, shown  # noqa: E402
 COLORS = {"samples": "#0072B2", "depth": "#D55E00", "threshold": "#009E73", "cross": "#CC79A7",
           "precision": "#E69F00"}
 MARKERS = {"samples": "o", "depth": "s", "threshold": "^", "cross": "D", "precision": "x"}
+
+
+def seconds_label(seconds: float) -> str:
+    """A time as people say it: 50 µs, 2 ms, 0.1 s, 12 s."""
+    for unit, scale in (("s", 1.0), ("ms", 1e-3), ("µs", 1e-6)):
+        if seconds >= scale or unit == "µs":
+            return f"{seconds / scale:.3g} {unit}"
+    return f"{seconds:.3g} s"  # unreachable: µs takes the rest
+
+
+def count_label(n: float) -> str:
+    """A count as people write it: 500, 3,000, 20k, 1M."""
+    if n >= 1e6:
+        return f"{n / 1e6:.3g}M"
+    if n >= 1e4:
+        return f"{n / 1e3:.3g}k"
+    return f"{n:,.4g}"
+
+
+#: Room a tick label takes along its axis, in pixels at the report's 110 dpi: across
+#: the x axis its width ("100 ms" and a gap), up the y axis its height.
+_LABEL_ROOM = {"x": 58, "y": 18}
+
+
+def _log_axis(axis, label=seconds_label) -> None:
+    """A log axis labelled as people read it (``label``: seconds in s, ms and µs by
+    default): the powers of ten, and between them 2× and 5× (and 3×) where the panel
+    has room for them, so a range of one or two decades is not left with one label, and
+    a narrow panel's labels do not run into each other (matplotlib's own 2×10⁻³, 3×10⁻³
+    did)."""
+    room = _LABEL_ROOM["x" if axis.axis_name == "x" else "y"]
+
+    def minor(x, _):
+        low, high = sorted(axis.get_view_interval())          # at drawing time, the final limits
+        if not (low > 0 and x > 0 and high > low):
+            return ""
+        box = axis.axes.bbox
+        per_decade = (box.width if axis.axis_name == "x" else box.height) / math.log10(high / low)
+        wanted = (2, 3, 5) if 0.176 * per_decade >= room else (2, 5) if 0.301 * per_decade >= room else ()
+        leading = round(x / 10 ** math.floor(math.log10(x) + 1e-9))
+        return label(x) if leading in wanted else ""
+
+    axis.set_major_formatter(ticker.FuncFormatter(lambda x, _: label(x) if x > 0 else ""))
+    axis.set_minor_formatter(ticker.FuncFormatter(minor))
 
 
 def error_against_time(results: list[dict], path: Path) -> Path:
@@ -38,14 +83,18 @@ def error_against_time(results: list[dict], path: Path) -> Path:
         ax.scatter([r["seconds"] for r in front], [max(r["rmse"], 1e-7) for r in front], s=70,
                    facecolors="none", edgecolors="black", label="Pareto front")
         for tag, r in (("live", result["advice"]["live"]), ("final", result["advice"]["final"])):
+            # the live setting is among the fastest (the left), the final one the slowest: its
+            # label goes to the left of its point, inside the panel
             ax.annotate(f"{tag}: {r['label']}", (r["seconds"], max(r["rmse"], 1e-7)), fontsize=7,
-                        xytext=(6, 6 if tag == "live" else -12), textcoords="offset points")
+                        xytext=(6, 6) if tag == "live" else (-6, -14), textcoords="offset points",
+                        ha="left" if tag == "live" else "right")
         floor = result["reference"].self_check["rmse"] / 2
         ax.axhline(floor, color="grey", ls=":", lw=1, label="the reference's own error (est.)")
         ax.axhline(STEP, color="grey", ls="--", lw=0.8, label="1/255")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("tracing time per image (s, median)")
+        _log_axis(ax.xaxis)
+        ax.set_xlabel("tracing time per image (median)")
         ax.set_ylabel("RMSE against the reference")
         ax.set_title(f"{result['name']} ({result['width']}×{result['height']})", fontsize=10)
         ax.grid(True, which="both", alpha=0.25)
@@ -107,8 +156,10 @@ def scaling(measurements: list[dict], path: Path) -> Path:
             ax.plot(xs, packs, "s", color="#009E73", ms=3, label=f"hierarchy build, slope {m['pack_slope']:.2f}")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        _log_axis(ax.yaxis)
+        _log_axis(ax.xaxis, count_label)
         ax.set_xlabel(m["kind"])
-        ax.set_ylabel("tracing time (s)")
+        ax.set_ylabel("tracing time")
         ax.grid(True, which="both", alpha=0.25)
         ax.legend(fontsize=7)
     fig.tight_layout()

@@ -270,3 +270,34 @@ def test_a_stretch_is_flagged_slowed_by_its_speed_probe_against_the_run_s_fastes
         pass
     assert meter.load.probe == (0.25, 0.5) and meter.load.seconds < 0.05
     assert "the speed probe 250.0 ms before, 500.0 ms after" in meter.load.summary()
+
+
+def test_the_plots_label_times_and_counts_as_people_read_them():
+    from benchmarks.plots import count_label, seconds_label
+
+    assert [seconds_label(x) for x in (5e-5, 2e-3, 0.1, 1.0, 12.0)] == ["50 µs", "2 ms", "100 ms", "1 s", "12 s"]
+    assert [count_label(x) for x in (1, 500, 3000, 20000, 1e6)] == ["1", "500", "3,000", "20k", "1M"]
+
+
+@pytest.mark.parametrize("width", [3.0, 6.0])   # inches: the scaling panels are ~3.3 wide, the others ~6
+@pytest.mark.parametrize("low, high", [(2e-3, 4e-3), (3e-3, 2e-2), (1.6e-3, 9e-2), (1e-4, 2e-1)])
+def test_a_narrow_panels_time_labels_do_not_run_into_each_other(low, high, width):
+    """The report's panels are narrow; on one, matplotlib's own labels of the ticks
+    between powers of ten (2×10⁻³, 3×10⁻³, …) overlapped. Each range keeps at least two
+    labels, and no two of them touch."""
+    import matplotlib.pyplot as plt
+
+    from benchmarks import plots
+
+    fig, ax = plt.subplots(figsize=(width, 2.5), dpi=110)
+    ax.plot([low, high], [1, 2], "o")
+    ax.set_xscale("log")
+    plots._log_axis(ax.xaxis)
+    fig.canvas.draw()
+    x0, x1 = ax.get_xlim()
+    shown = [t for t in ax.xaxis.get_ticklabels(which="both")
+             if t.get_visible() and t.get_text() and x0 <= t.get_position()[0] <= x1]
+    boxes = [t.get_window_extent(fig.canvas.get_renderer()) for t in shown]
+    plt.close(fig)
+    assert len(shown) >= 2, [t.get_text() for t in shown]
+    assert not any(a.overlaps(b) for k, a in enumerate(boxes) for b in boxes[k + 1:]), [t.get_text() for t in shown]
