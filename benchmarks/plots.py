@@ -21,10 +21,10 @@ MARKERS = {"samples": "o", "depth": "s", "threshold": "^", "cross": "D", "precis
 
 def seconds_label(seconds: float) -> str:
     """A time as people say it: 50 µs, 2 ms, 0.1 s, 12 s."""
-    for unit, scale in (("s", 1.0), ("ms", 1e-3), ("µs", 1e-6)):
-        if seconds >= scale or unit == "µs":
+    for unit, scale in (("s", 1.0), ("ms", 1e-3)):
+        if seconds >= scale:
             return f"{seconds / scale:.3g} {unit}"
-    return f"{seconds:.3g} s"  # unreachable: µs takes the rest
+    return f"{seconds / 1e-6:.3g} µs"
 
 
 def count_label(n: float) -> str:

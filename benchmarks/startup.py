@@ -59,7 +59,7 @@ def _kernel_cache() -> str:
 
 def parallel_check(scene, repeats: int) -> dict:
     """The image traced with 1 thread and with all (medians of ``repeats``), and, with
-    each, the smallest call that uses them all (tracing.RUNS_PER_WORKER runs of 64 pixels
+    each, the smallest call that uses them all (tracing.RUNS_PER_WORKER runs of BATCH pixels
     a thread): a call that waits milliseconds waits for a busy core."""
     import numba  # noqa: PLC0415
 
@@ -70,7 +70,7 @@ def parallel_check(scene, repeats: int) -> dict:
     setting = Setting(spp=1, max_depth=scene.render.max_depth)
     packed = tr.packed_for(setting)
     threads = numba.get_num_threads()
-    smallest = tr.pixels[:tracing.RUNS_PER_WORKER * 64 * threads]   # the smallest call that uses every thread
+    smallest = tr.pixels[:tracing.RUNS_PER_WORKER * tracing.kernel().BATCH * threads]   # the smallest call on all
     out = {"threads": threads, "launch_pixels": len(smallest)}
     try:
         for n in sorted({1, threads}):

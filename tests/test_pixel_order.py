@@ -2,10 +2,11 @@
 
 ``tracer.render`` traces tile by tile (``tracing.tiled_pixels``: neighbouring rays
 share a mesh's hierarchy nodes in cache) and writes each pixel's sums to its
-row-major place; the kernel deals runs of pixels out to threads by an interleave.
-A pixel's value is the sum of its own ray trees, each tree's sum rounded once whatever
-order the batches took its rays in (tracer.kernel.batch), so every order, thread count
-and chunking must give the same image to the bit.
+row-major place; the kernel's threads take runs of pixels from a shared counter, so
+which thread traces which run changes from call to call. A pixel's value is the sum of
+its own ray trees, each tree's sum rounded once whatever order the batches took its
+rays in (tracer.kernel.batch), so every order, thread count and number of workers must
+give the same image to the bit.
 """
 
 from __future__ import annotations
@@ -88,12 +89,12 @@ def test_every_run_is_traced_once_whatever_the_workers(workers):
 
 def test_a_call_spreads_over_threads_only_when_each_gets_several_runs():
     threads = numba.get_num_threads()
-    run = 64 * tracing.RUNS_PER_WORKER                  # pixels a worker must have
+    run = tracing.kernel().BATCH * tracing.RUNS_PER_WORKER   # pixels a worker must have
     assert tracing.workers_for(1) == 1
     assert tracing.workers_for(run * threads) == threads
     assert tracing.workers_for(run * threads * 100) == threads
     if threads > 1:
-        assert tracing.workers_for(run * 2 - 64) == 1          # one run short of two workers' worth
+        assert tracing.workers_for(run * 2 - tracing.kernel().BATCH) == 1   # a run short of two workers' worth
 
 
 def test_the_workers_run_in_threads_of_their_own_at_once():
