@@ -67,8 +67,8 @@ def test_the_hierarchy_is_well_formed(n):
 
 def test_the_compiled_slab_test_gives_the_plain_function_s_numbers():
     """tracer.kernel.slabs tests a node's boxes at once with LLVM vectors; the readable
-    tracer runs the plain formula. Random boxes, empty slots, rays along an axis, from
-    inside and outside: the same entries to the bit."""
+    tracer runs the plain formula. Random boxes, empty slots, rays along an axis (some in
+    a child's face plane), from inside and outside: the same entries to the bit."""
     from numba import njit
 
     from tracer.kernel import slabs
@@ -89,6 +89,10 @@ def test_the_compiled_slab_test_gives_the_plain_function_s_numbers():
         if rng.random() < 0.4:                          # through a corner: enters where it leaves
             k = rng.integers(1, bvh.WIDTH)
             d = tuple(np.where(rng.random(3) < 0.5, planes[:3, k], planes[3:, k]).astype(np.float64) - o)
+        if rng.random() < 0.1:                          # along an axis, in a child's face plane
+            axis, k = rng.integers(3), rng.integers(1, bvh.WIDTH)
+            d = tuple(np.where(np.arange(3) == axis, rng.choice([-1.0, 1.0]), rng.choice([0.0, -0.0])))
+            o = tuple(np.where(np.arange(3) == axis, o, planes[3 * rng.integers(2):, k][:3]).astype(np.float64))
         inv, near, far = mesh.ray_boxes.py_func(d)
         t_max = math.inf if rng.random() < 0.5 else float(rng.uniform(0, 5))
         assert compiled(box, o, inv, near, far, t_max) == slabs.entries(box, o, inv, near, far, t_max)
@@ -123,6 +127,44 @@ def test_the_walks_give_what_testing_every_triangle_gives(seed):
         assert count == ahead.sum() and first == (ts[ahead].min() if ahead.any() else math.inf)
         assert mesh.occludes(f, tris, nodes_f, nodes_i, flat, o, d, t_max) == bool(ahead.any())
     assert sorted(faces) == list(range(400))
+
+
+def test_the_bounds_test_turns_away_only_rays_that_meet_no_triangle():
+    """A mesh's walks begin by testing the segment against the mesh's bounds. Rays aimed
+    at the corners and edges of the triangles that make those bounds (where rounding
+    could cut a hit off), from every side and along the axes, are never turned away
+    when they meet a triangle; rays that pass beside the bounds are."""
+    triangles = random_mesh(60, 7, size=0.3)
+    row, tables = mesh.pack(mesh.Mesh(triangles.reshape(-1, 3), np.arange(180).reshape(-1, 3)))
+    tris, f = tables["triangles"], np.array(row, float)
+    lo, hi = f[:3], f[3:6]
+    extreme = [v for v in tris.reshape(-1, 3) if np.any(v == lo) or np.any(v == hi)]
+    assert len(extreme) >= 6
+    rng = np.random.default_rng(7)
+    met, turned_away = 0, 0
+    for v in extreme:
+        for _ in range(40):
+            target = v if rng.random() < 0.5 else v + rng.uniform(-0.3, 0.3) * (tris[rng.integers(len(tris)), 0] - v)
+            o = tuple(target + rng.normal(size=3) * 3.0)
+            d = tuple(np.subtract(target, o))
+            if rng.random() < 0.25:              # along an axis: 1/d is ±inf on the others
+                axis = rng.integers(3)
+                d = tuple(np.where(np.arange(3) == axis, np.sign(d[axis]) or 1.0, 0.0))
+                o = tuple(np.where(np.arange(3) == axis, o, target))
+            for t_max in (math.inf, 1.0 + 1e-12):
+                _, ahead = brute_force(tris, o, d, t_max)
+                inside = mesh.enters_bounds(f, o, d, t_max)
+                if ahead.any():
+                    met += 1
+                    assert inside, (o, d, t_max)
+    for _ in range(200):                         # beside the bounds: a ray parallel to a face, outside it
+        axis = rng.integers(3)
+        o = rng.uniform(lo - 1, hi + 1)
+        o[axis] = hi[axis] + rng.uniform(1e-9, 1.0)
+        d = rng.normal(size=3)
+        d[axis] = 0.0
+        turned_away += not mesh.enters_bounds(f, tuple(o), tuple(d), math.inf)
+    assert met > 100 and turned_away == 200
 
 
 def test_a_tie_goes_to_the_smallest_index_whatever_order_the_walk_meets_them():

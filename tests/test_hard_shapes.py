@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import tracer
+import tracer.kernel.dispatch
 from tracer.kernel.dispatch import first_hit, surface
 from tracer.shapes.box import slabs as box_slabs
 from tracer.shapes.plane import root as plane_root
@@ -269,6 +270,39 @@ def test_case15_zero_area_triangles_never_hit_and_warn():
 def angle(a, b):
     """The angle between two vectors, accurate near 0 (arccos is not: arccos(1 − 1e-16) ≈ 1.5e-8)."""
     return math.atan2(np.linalg.norm(np.cross(a, b)), np.dot(a, b))
+
+
+CUBE_FACES = [[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+              [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]]
+
+
+def test_case27_a_ray_along_a_mesh_s_face_plane_meets_its_edge():
+    """A cube mesh at ±1 (planes a float32 holds exactly), met by rays along an axis that
+    lie in the plane of one of its faces: each meets the edge of the face in front of it.
+    The naive slab test takes 1/0 as a huge number, so for such a ray (plane − o)·1e300
+    is 0, and read as a far plane that 0 cuts the segment off at t = 0: it turns the ray
+    away at the mesh's bounds. The tracer takes 1/0 as ±inf, lets the 0·inf = NaN of a
+    plane the ray lies in constrain nothing, and finds the edge at t = 4."""
+    corners = [[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]
+    P = pack(make_scene({"object": [{"shape": "mesh", "vertices": corners, "faces": CUBE_FACES}]}))
+    rays = [((-5.0, 1.0, 0.0), (1.0, 0.0, 0.0)),
+            ((-5.0, -1.0, 0.4), (1.0, -0.0, 0.0)),                 # −0: the far plane is y = −1
+            ((0.2, 5.0, 1.0), (0.0, -1.0, 0.0)), ((1.0, 0.3, -5.0), (0.0, 0.0, 1.0)),
+            ((-5.0, 1.0, 1.0), (1.0, 0.0, 0.0))]                   # along the cube's edge itself
+    found = []
+    for o, d in rays:
+        t, part = first_hit(P, 0, o, d, INF)
+        blocked = tracer.kernel.dispatch.occludes(P, 0, o, d, 10.0)
+        count, _ = tracer.kernel.dispatch.crossings(P, 0, o, d, 10.0)
+        found.append((t, blocked, count))
+        inv = [1.0 / x if x != 0.0 else math.copysign(1e300, x) for x in d]
+        near = [min((-1.0 - a) * i, (1.0 - a) * i) for a, i in zip(o, inv)]
+        far = [max((-1.0 - a) * i, (1.0 - a) * i) for a, i in zip(o, inv)]
+        naive_enters = max(max(near), 0.0) <= min(far)
+        assert not naive_enters, (o, d)
+    print(f"case 27: rays along a cube mesh's face planes at its edges: tracer (t, any hit, crossings) {found}; "
+          "naive slab test: every one turned away at the bounds")
+    assert all(t == 4.0 and blocked and count >= 1 for t, blocked, count in found)
 
 
 def test_case16_flattened_rotated_ball_normal_and_world_t():

@@ -10,9 +10,9 @@ The plain function below is the formula, run as it is by the readable tracer. Co
 the same numbers come from LLVM's <WIDTH x double> vectors, a few instructions per step
 for all the children (numba does not vectorise the scalar tests by itself): the planes
 are widened from float32 exactly, and each subtraction, product, min and max is the IEEE
-one of the scalar code, so the entries are those of the plain function (no NaN occurs:
-1/d is finite, see tracer.shapes.mesh.HUGE). In the float32 build (tracer.float32) the
-vectors are <WIDTH x float> and the planes are read as they are.
+one of the scalar code (a select on an ordered compare, as ``larger`` and ``smaller``,
+NaN included), so the entries are those of the plain function. In the float32 build
+(tracer.float32) the vectors are <WIDTH x float> and the planes are read as they are.
 """
 
 import math
@@ -21,7 +21,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic, overload
 
-from tracer.kernel.vec import REAL, UNIT_ROUNDOFF
+from tracer.kernel.vec import REAL, UNIT_ROUNDOFF, jit
 from tracer.shapes.bvh import WIDTH
 
 #: Slack on a box's far side: the slab test's rounding must never cut off a triangle
@@ -29,17 +29,45 @@ from tracer.shapes.bvh import WIDTH
 BOX_SLACK = REAL(1.0 + 6 * UNIT_ROUNDOFF)
 
 
+@jit
+def larger(a, b):
+    """a if a > b, else b: the max of the slab test, which keeps b where a is NaN."""
+    return a if a > b else b
+
+
+@jit
+def smaller(a, b):
+    """a if a < b, else b: the min of the slab test, which keeps b where a is NaN."""
+    return a if a < b else b
+
+
+@jit
+def enters(planes, o, inv, near, far, t_max):
+    """Where the segment 0 ≤ t ≤ t_max enters one box, or inf where it misses it:
+    max over axes of the near planes' t (and 0) if that is at most the far planes' least
+    t (and t_max), widened by BOX_SLACK. ``planes[near[a]]`` is the box's near plane on
+    axis a, ``planes[far[a]]`` its far one (lo and hi where 1/d ≥ 0, hi and lo where not).
+
+    On an axis the ray does not move along, 1/d is ±inf, so each plane's t is ±inf (the
+    ray is on one side of it for good), or NaN where the ray lies in that very plane:
+    0·inf. ``larger`` and ``smaller`` keep their second operand where the first is NaN,
+    and nested as here (0 and t_max last) neither result is ever NaN: such a plane
+    constrains nothing, as pbrt's slab test lets it (a ray along a face of a cube mesh
+    at ±1 meets the face's edge: hard case 27). Where one of an axis pair is NaN the
+    other's constraint may go too: a box kept that need not be, never a hit lost.
+    """
+    t0 = larger(larger((planes[near[0]] - o[0]) * inv[0], (planes[near[1]] - o[1]) * inv[1]),
+                larger((planes[near[2]] - o[2]) * inv[2], 0.0))
+    t1 = smaller(smaller((planes[far[0]] - o[0]) * inv[0], (planes[far[1]] - o[1]) * inv[1]),
+                 smaller((planes[far[2]] - o[2]) * inv[2], t_max)) * BOX_SLACK
+    return t0 if t0 <= t1 else math.inf
+
+
 def entries(box, o, inv, near, far, t_max):
-    """(e₀, …, e_WIDTH−1): e_k = max over axes of the near planes' t (and 0) if that is at
-    most the far planes' least t (and t_max), widened by BOX_SLACK; else inf."""
-    out = []
-    for k in range(WIDTH):
-        t0 = max(max((box[near[0] + k] - o[0]) * inv[0], (box[near[1] + k] - o[1]) * inv[1]),
-                 max((box[near[2] + k] - o[2]) * inv[2], 0.0))
-        t1 = min(min((box[far[0] + k] - o[0]) * inv[0], (box[far[1] + k] - o[1]) * inv[1]),
-                 min((box[far[2] + k] - o[2]) * inv[2], t_max)) * BOX_SLACK
-        out.append(t0 if t0 <= t1 else math.inf)
-    return tuple(out)
+    """(e₀, …, e_WIDTH−1): e_k = :func:`enters` of child k's box, its planes being
+    ``box[near[a] + k]`` and ``box[far[a] + k]``."""
+    return tuple(enters(box, o, inv, (near[0] + k, near[1] + k, near[2] + k), (far[0] + k, far[1] + k, far[2] + k),
+                        t_max) for k in range(WIDTH))
 
 
 @intrinsic

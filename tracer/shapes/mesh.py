@@ -156,19 +156,17 @@ def to_table(shape: Mesh) -> dict:
 
 #: Slots of a walk's stack (a compile-time constant, as the frame's room must be).
 STACK = bvh.STACK
-#: Stands in for 1/0 on an axis the ray does not move along: 0·(1/0) would be NaN, while
-#: 0·HUGE is 0 and anything else ·HUGE is beyond any box, so the slab test needs no branch.
-HUGE = REAL(1e300) if REAL is np.float64 else REAL(1e30)
 
 
 @inline
 def ray_boxes(d):
-    """A ray's constants for the box test, computed once per ray: 1/d per axis (±HUGE
-    where d is 0), and on each axis the first column of the children's near planes
-    and of their far planes in a node's row (lo near where d ≥ 0, see tracer.shapes.bvh)."""
-    inv = (1.0 / d[0] if d[0] != 0.0 else math.copysign(HUGE, d[0]),
-           1.0 / d[1] if d[1] != 0.0 else math.copysign(HUGE, d[1]),
-           1.0 / d[2] if d[2] != 0.0 else math.copysign(HUGE, d[2]))
+    """A ray's constants for the box test, computed once per ray: 1/d per axis (±inf
+    where d is 0, see tracer.kernel.slabs.enters), and on each axis the first column of
+    the children's near planes and of their far planes in a node's row (lo near where
+    d ≥ 0, see tracer.shapes.bvh)."""
+    inv = (1.0 / d[0] if d[0] != 0.0 else math.copysign(INF, d[0]),
+           1.0 / d[1] if d[1] != 0.0 else math.copysign(INF, d[1]),
+           1.0 / d[2] if d[2] != 0.0 else math.copysign(INF, d[2]))
     lo, hi = (0, bvh.WIDTH, 2 * bvh.WIDTH), (3 * bvh.WIDTH, 4 * bvh.WIDTH, 5 * bvh.WIDTH)
     near = (lo[0] if inv[0] >= 0.0 else hi[0], lo[1] if inv[1] >= 0.0 else hi[1], lo[2] if inv[2] >= 0.0 else hi[2])
     far = (hi[0] if inv[0] >= 0.0 else lo[0], hi[1] if inv[1] >= 0.0 else lo[1], hi[2] if inv[2] >= 0.0 else lo[2])
@@ -212,21 +210,41 @@ def nearer(ti, index, t, part):
 
 
 @inline
+def enters_bounds(f, o, d, t_max):
+    """Does the segment 0 ≤ t ≤ t_max enter the mesh's bounds (its row's min, 0..2, and
+    max, 3..5)?
+
+    The hierarchy's own slab test (:func:`tracer.kernel.slabs.enters`) on the one box
+    that holds every vertex, so a segment that misses it meets no triangle. It turns
+    such a ray away in ~7 ns, where the walk's set-up (1/d, the shear, the stack) and its
+    root's boxes took ~70: two fifths of the knot scene's shadow rays pass beside the
+    knot (docs/speed.md).
+    """
+    inv, near, far = ray_boxes(d)
+    return slabs.enters(f, o, inv, (near[0] // bvh.WIDTH, near[1] // bvh.WIDTH, near[2] // bvh.WIDTH),
+                        (far[0] // bvh.WIDTH, far[1] // bvh.WIDTH, far[2] // bvh.WIDTH), t_max) < INF
+
+
+@inline
 def hit(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
     """The nearest triangle with 0 < t < t_max, as (t, its index); (inf, −1) if none."""
+    if not enters_bounds(f, o, d, t_max):
+        return INF, -1
     return nearest(tris, nodes_f, nodes_i, o, d, t_max)
 
 
 @inline
 def crossings(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
     """How many triangles the segment 0 < t < t_max crosses, and the first t."""
+    if not enters_bounds(f, o, d, t_max):
+        return 0, INF
     return crossed(tris, nodes_f, nodes_i, o, d, t_max)
 
 
 @inline
 def occludes(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
     """Does any triangle lie on the segment 0 < t < t_max?"""
-    return occluded(tris, nodes_f, nodes_i, o, d, t_max)
+    return enters_bounds(f, o, d, t_max) and occluded(tris, nodes_f, nodes_i, o, d, t_max)
 
 
 # The walks take only the tables they read: a compiled call passes each array as its
