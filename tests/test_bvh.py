@@ -129,19 +129,21 @@ def test_the_walks_give_what_testing_every_triangle_gives(seed):
     assert sorted(faces) == list(range(400))
 
 
-def test_the_bounds_test_turns_away_only_rays_that_meet_no_triangle():
-    """A mesh's walks begin by testing the segment against the mesh's bounds. Rays aimed
-    at the corners and edges of the triangles that make those bounds (where rounding
-    could cut a hit off), from every side and along the axes, are never turned away
-    when they meet a triangle; rays that pass beside the bounds are."""
-    triangles = random_mesh(60, 7, size=0.3)
+def test_rays_grazing_the_mesh_s_bounds_get_what_testing_every_triangle_gives():
+    """Rays aimed at the corners and edges of the triangles that make a mesh's bounds
+    (vertices on a 1/64 grid, so its boxes' float32 planes lie on them exactly), from
+    every side, a quarter of them along an axis and lying in a plane through the point
+    aimed at (1/d is ±inf there, and a plane's t 0·inf): the walks give what testing
+    every triangle gives."""
+    triangles = np.round(random_mesh(60, 7, size=0.3) * 64) / 64     # planes a float32 holds exactly
     row, tables = mesh.pack(mesh.Mesh(triangles.reshape(-1, 3), np.arange(180).reshape(-1, 3)))
-    tris, f = tables["triangles"], np.array(row, float)
+    tris, (nodes_f, nodes_i) = tables["triangles"], tables["bvh"]
+    f, flat = np.array(row, float), np.zeros((0, 3, 3))
     lo, hi = f[:3], f[3:6]
     extreme = [v for v in tris.reshape(-1, 3) if np.any(v == lo) or np.any(v == hi)]
     assert len(extreme) >= 6
     rng = np.random.default_rng(7)
-    met, turned_away = 0, 0
+    met = 0
     for v in extreme:
         for _ in range(40):
             target = v if rng.random() < 0.5 else v + rng.uniform(-0.3, 0.3) * (tris[rng.integers(len(tris)), 0] - v)
@@ -151,20 +153,14 @@ def test_the_bounds_test_turns_away_only_rays_that_meet_no_triangle():
                 axis = rng.integers(3)
                 d = tuple(np.where(np.arange(3) == axis, np.sign(d[axis]) or 1.0, 0.0))
                 o = tuple(np.where(np.arange(3) == axis, o, target))
-            for t_max in (math.inf, 1.0 + 1e-12):
-                _, ahead = brute_force(tris, o, d, t_max)
-                inside = mesh.enters_bounds(f, o, d, t_max)
-                if ahead.any():
-                    met += 1
-                    assert inside, (o, d, t_max)
-    for _ in range(200):                         # beside the bounds: a ray parallel to a face, outside it
-        axis = rng.integers(3)
-        o = rng.uniform(lo - 1, hi + 1)
-        o[axis] = hi[axis] + rng.uniform(1e-9, 1.0)
-        d = rng.normal(size=3)
-        d[axis] = 0.0
-        turned_away += not mesh.enters_bounds(f, tuple(o), tuple(d), math.inf)
-    assert met > 100 and turned_away == 200
+            for t_max in (math.inf, float(np.linalg.norm(np.subtract(target, o))) * (1 + 1e-12)):
+                ts, ahead = brute_force(tris, o, d, t_max)
+                t, part = mesh.hit(f, tris, nodes_f, nodes_i, flat, o, d, t_max)
+                assert t == (ts[ahead].min() if ahead.any() else math.inf), (o, d, t_max)
+                assert mesh.occludes(f, tris, nodes_f, nodes_i, flat, o, d, t_max) == bool(ahead.any())
+                assert mesh.crossings(f, tris, nodes_f, nodes_i, flat, o, d, t_max)[0] == ahead.sum()
+                met += bool(ahead.any())
+    assert met > 100
 
 
 def test_a_tie_goes_to_the_smallest_index_whatever_order_the_walk_meets_them():

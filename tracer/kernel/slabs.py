@@ -42,11 +42,11 @@ def smaller(a, b):
 
 
 @jit
-def enters(planes, o, inv, near, far, t_max):
+def enters(near, far, o, inv, t_max):
     """Where the segment 0 ≤ t ≤ t_max enters one box, or inf where it misses it:
     max over axes of the near planes' t (and 0) if that is at most the far planes' least
-    t (and t_max), widened by BOX_SLACK. ``planes[near[a]]`` is the box's near plane on
-    axis a, ``planes[far[a]]`` its far one (lo and hi where 1/d ≥ 0, hi and lo where not).
+    t (and t_max), widened by BOX_SLACK. ``near[a]`` is the box's near plane on axis a,
+    ``far[a]`` its far one (lo and hi where 1/d ≥ 0, hi and lo where not).
 
     On an axis the ray does not move along, 1/d is ±inf, so each plane's t is ±inf (the
     ray is on one side of it for good), or NaN where the ray lies in that very plane:
@@ -56,18 +56,17 @@ def enters(planes, o, inv, near, far, t_max):
     at ±1 meets the face's edge: hard case 27). Where one of an axis pair is NaN the
     other's constraint may go too: a box kept that need not be, never a hit lost.
     """
-    t0 = larger(larger((planes[near[0]] - o[0]) * inv[0], (planes[near[1]] - o[1]) * inv[1]),
-                larger((planes[near[2]] - o[2]) * inv[2], 0.0))
-    t1 = smaller(smaller((planes[far[0]] - o[0]) * inv[0], (planes[far[1]] - o[1]) * inv[1]),
-                 smaller((planes[far[2]] - o[2]) * inv[2], t_max)) * BOX_SLACK
+    t0 = larger(larger((near[0] - o[0]) * inv[0], (near[1] - o[1]) * inv[1]), larger((near[2] - o[2]) * inv[2], 0.0))
+    t1 = smaller(smaller((far[0] - o[0]) * inv[0], (far[1] - o[1]) * inv[1]),
+                 smaller((far[2] - o[2]) * inv[2], t_max)) * BOX_SLACK
     return t0 if t0 <= t1 else math.inf
 
 
 def entries(box, o, inv, near, far, t_max):
-    """(e₀, …, e_WIDTH−1): e_k = :func:`enters` of child k's box, its planes being
-    ``box[near[a] + k]`` and ``box[far[a] + k]``."""
-    return tuple(enters(box, o, inv, (near[0] + k, near[1] + k, near[2] + k), (far[0] + k, far[1] + k, far[2] + k),
-                        t_max) for k in range(WIDTH))
+    """(e₀, …, e_WIDTH−1): e_k = :func:`enters` of child k's box, whose planes on axis a
+    are ``box[near[a] + k]`` and ``box[far[a] + k]``."""
+    return tuple(enters((box[near[0] + k], box[near[1] + k], box[near[2] + k]),
+                        (box[far[0] + k], box[far[1] + k], box[far[2] + k]), o, inv, t_max) for k in range(WIDTH))
 
 
 @intrinsic

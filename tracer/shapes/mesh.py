@@ -17,7 +17,7 @@ import numpy as np
 from tracer.kernel import slabs
 from tracer.kernel.scratch import float_slots, get, put, stack_slots
 from tracer.kernel.slabs import BOX_SLACK
-from tracer.kernel.vec import INF, REAL, inline, jit, madd, mul
+from tracer.kernel.vec import INF, inline, jit, madd, mul
 from tracer.limits import DOCS, MAX_MAGNITUDE, MAX_MESH_BYTES, e, file_problem
 from tracer.shapes import bvh
 from tracer.shapes.triangle import corners, doubled_areas, point_and_normal, shear, sheared, triangles_preview, watertight
@@ -210,41 +210,21 @@ def nearer(ti, index, t, part):
 
 
 @inline
-def enters_bounds(f, o, d, t_max):
-    """Does the segment 0 ≤ t ≤ t_max enter the mesh's bounds (its row's min, 0..2, and
-    max, 3..5)?
-
-    The hierarchy's own slab test (:func:`tracer.kernel.slabs.enters`) on the one box
-    that holds every vertex, so a segment that misses it meets no triangle. It turns
-    such a ray away in ~7 ns, where the walk's set-up (1/d, the shear, the stack) and its
-    root's boxes took ~70: two fifths of the knot scene's shadow rays pass beside the
-    knot (docs/speed.md).
-    """
-    inv, near, far = ray_boxes(d)
-    return slabs.enters(f, o, inv, (near[0] // bvh.WIDTH, near[1] // bvh.WIDTH, near[2] // bvh.WIDTH),
-                        (far[0] // bvh.WIDTH, far[1] // bvh.WIDTH, far[2] // bvh.WIDTH), t_max) < INF
-
-
-@inline
 def hit(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
     """The nearest triangle with 0 < t < t_max, as (t, its index); (inf, −1) if none."""
-    if not enters_bounds(f, o, d, t_max):
-        return INF, -1
     return nearest(tris, nodes_f, nodes_i, o, d, t_max)
 
 
 @inline
 def crossings(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
     """How many triangles the segment 0 < t < t_max crosses, and the first t."""
-    if not enters_bounds(f, o, d, t_max):
-        return 0, INF
     return crossed(tris, nodes_f, nodes_i, o, d, t_max)
 
 
 @inline
 def occludes(f, tris, nodes_f, nodes_i, normals, o, d, t_max):
     """Does any triangle lie on the segment 0 < t < t_max?"""
-    return enters_bounds(f, o, d, t_max) and occluded(tris, nodes_f, nodes_i, o, d, t_max)
+    return occluded(tris, nodes_f, nodes_i, o, d, t_max)
 
 
 # The walks take only the tables they read: a compiled call passes each array as its
