@@ -40,7 +40,7 @@ def batch_as_python():
 
 
 def run_in_python(scene, pool_rows=None):
-    """The image of ``scene`` (one sample, at most one run of 64 pixels) traced by the
+    """The image of ``scene`` (one sample, at most one run of BATCH pixels) traced by the
     Python trace_run, with a pool of ``pool_rows`` rows (its proven size by default)."""
     from tracer.kernel import batch  # noqa: PLC0415
 
@@ -61,16 +61,18 @@ def run_in_python(scene, pool_rows=None):
 def test_full_binary_ray_trees_fit_the_pool_and_a_smaller_pool_does_not_hold_them():
     from tracer.kernel import batch  # noqa: PLC0415
 
-    scene = make_scene(PANES)
+    n = batch.BATCH                                  # one run: a batch of primary rays, 8 rows of n / 8
+    scene = make_scene({**PANES, "image": {"width": n // 8, "height": 8},
+                        "camera": {**PANES["camera"], "window": [-1.0, 1.0, -8 / (n // 8), 8 / (n // 8)]}})
     image, counts = run_in_python(scene)             # an IndexError if the pool overflowed
     depth = scene.render.max_depth
-    assert counts[0] == 64 and counts[1] + counts[2] == 64 * (2 ** (depth + 1) - 2)   # every ray two children
+    assert counts[0] == n and counts[1] + counts[2] == n * (2 ** (depth + 1) - 2)   # every ray two children
     compiled = tracer.render(scene)
     assert np.array_equal(image, compiled.image)
     assert tuple(counts) == tuple(compiled.rays.as_dict()[k] for k in ("primary", "reflected", "transmitted",
                                                                          "shadow"))
-    # full trees keep 64·(depth + 1) rays waiting at the most: half the proven bound overflows
-    assert batch.pool_size(depth) // 2 < 64 * (depth + 1) <= batch.pool_size(depth)
+    # full trees keep BATCH·(depth + 1) rays waiting at the most: half the proven bound overflows
+    assert batch.pool_size(depth) // 2 < n * (depth + 1) <= batch.pool_size(depth)
     with pytest.raises(IndexError):
         run_in_python(scene, pool_rows=batch.pool_size(depth) // 2)
 

@@ -110,9 +110,10 @@ def _threads() -> int:
 
 
 #: Runs of pixels (kernel.batch.BATCH each) a worker thread must have for a call to
-#: start one: waking a thread takes 50-100 µs here, a run of the Whitted image 10-50 µs
-#: (with 4 runs a thread, 512 sky-heavy pixels took 0.15 ms on 2 threads, 0.07 on 1).
-RUNS_PER_WORKER = 8
+#: start one, 512 pixels: waking a thread takes 50-100 µs here, 64 pixels of the Whitted
+#: image 10-50 µs (with 256 pixels a thread, 512 sky-heavy pixels took 0.15 ms on 2
+#: threads, 0.07 on 1).
+RUNS_PER_WORKER = 4
 
 
 def workers_for(pixels: int) -> int:
@@ -185,7 +186,7 @@ def all_pixels(width: int, height: int) -> np.ndarray:
     return pixels.reshape(-1, 2)
 
 
-#: The tiles :func:`tiled_pixels` orders pixels by: 8 × 8, one of the kernel's runs.
+#: The tiles :func:`tiled_pixels` orders pixels by: 8 × 8, half of one of the kernel's runs.
 TILE = 8
 
 

@@ -39,8 +39,10 @@ from tracer.layout import (
 )
 
 #: Rays whose nearest hits are found together; a run's pixels (trace._RUN), so one
-#: sample of a run is one batch of primary rays (a wave of trees).
-BATCH = 64
+#: sample of a run is one batch of primary rays (a wave of trees). 128 rather than 64:
+#: 1-2.5% faster on the Whitted, glass and knot images, 32 was 7% slower and 256 no
+#: better (docs/speed.md).
+BATCH = 128
 # The batch's rows past a ray's fields: the run's pixel sums (column q: pixel q), and
 # the trees' (column k: the tree of the wave's k-th primary ray): its sum and that
 # sum's rounding error, and its pixel.

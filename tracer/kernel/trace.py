@@ -162,8 +162,8 @@ def trace_pixel(packed, i, j, s0, s1, stack, nodes, shadows, rc, record, counts)
 
 
 #: Pixels in a run: neighbours follow similar paths, which the branch predictor likes
-#: (and a run of one 8 × 8 tile, tracing.tiled_pixels, keeps a mesh's nodes in cache);
-#: one sample of a run is one batch of primary rays (batch.BATCH).
+#: (and a run of two 8 × 8 tiles side by side, tracing.tiled_pixels, keeps a mesh's nodes
+#: in cache); one sample of a run is one batch of primary rays (batch.BATCH).
 _RUN = BATCH
 
 
