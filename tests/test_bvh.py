@@ -104,12 +104,28 @@ def brute_force(triangles, o, d, t_max):
     return ts, ahead
 
 
+def assert_walks_match(f, tris, nodes_f, nodes_i, o, d, t_max) -> bool:
+    """The three walks (nearest hit, crossings, any hit) give what testing every triangle
+    gives for the segment 0 < t < t_max; returns whether it meets a triangle."""
+    flat = np.zeros((0, 3, 3))                                   # a flat mesh: no normal table
+    ts, ahead = brute_force(tris, o, d, t_max)
+    t, part = mesh.hit(f, tris, nodes_f, nodes_i, flat, o, d, t_max)
+    if ahead.any():
+        assert t == ts[ahead].min() and ts[part] == t, (o, d, t_max)   # the same t, a triangle at it
+    else:
+        assert (t, part) == (math.inf, -1), (o, d, t_max)
+    count, first = mesh.crossings(f, tris, nodes_f, nodes_i, flat, o, d, t_max)
+    assert count == ahead.sum() and first == (ts[ahead].min() if ahead.any() else math.inf), (o, d, t_max)
+    assert mesh.occludes(f, tris, nodes_f, nodes_i, flat, o, d, t_max) == bool(ahead.any()), (o, d, t_max)
+    return bool(ahead.any())
+
+
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_the_walks_give_what_testing_every_triangle_gives(seed):
     triangles = random_mesh(400, seed)
     row, tables = mesh.pack(mesh.Mesh(triangles.reshape(-1, 3), np.arange(1200).reshape(-1, 3)))
     tris, (nodes_f, nodes_i), faces = tables["triangles"], tables["bvh"], tables["faces"]
-    f, flat = np.array(row, float), np.zeros((0, 3, 3))           # a flat mesh: no normal table
+    f = np.array(row, float)
     rng = np.random.default_rng(seed)
     for _ in range(300):
         o = tuple(rng.uniform(-3, 3, 3))
@@ -117,15 +133,7 @@ def test_the_walks_give_what_testing_every_triangle_gives(seed):
         if rng.random() < 0.2:                                  # axis-parallel rays: the d = 0 branches
             d = tuple(np.where(np.arange(3) == rng.integers(3), np.sign(rng.normal()) or 1.0, 0.0))
         t_max = math.inf if rng.random() < 0.5 else float(rng.uniform(0.5, 6))
-        ts, ahead = brute_force(tris, o, d, t_max)
-        t, part = mesh.hit(f, tris, nodes_f, nodes_i, flat, o, d, t_max)
-        if ahead.any():
-            assert t == ts[ahead].min() and ts[part] == t       # the same t, a triangle at it
-        else:
-            assert (t, part) == (math.inf, -1)
-        count, first = mesh.crossings(f, tris, nodes_f, nodes_i, flat, o, d, t_max)
-        assert count == ahead.sum() and first == (ts[ahead].min() if ahead.any() else math.inf)
-        assert mesh.occludes(f, tris, nodes_f, nodes_i, flat, o, d, t_max) == bool(ahead.any())
+        assert_walks_match(f, tris, nodes_f, nodes_i, o, d, t_max)
     assert sorted(faces) == list(range(400))
 
 
@@ -138,7 +146,7 @@ def test_rays_grazing_the_mesh_s_bounds_get_what_testing_every_triangle_gives():
     triangles = np.round(random_mesh(60, 7, size=0.3) * 64) / 64     # planes a float32 holds exactly
     row, tables = mesh.pack(mesh.Mesh(triangles.reshape(-1, 3), np.arange(180).reshape(-1, 3)))
     tris, (nodes_f, nodes_i) = tables["triangles"], tables["bvh"]
-    f, flat = np.array(row, float), np.zeros((0, 3, 3))
+    f = np.array(row, float)
     lo, hi = f[:3], f[3:6]
     extreme = [v for v in tris.reshape(-1, 3) if np.any(v == lo) or np.any(v == hi)]
     assert len(extreme) >= 6
@@ -154,12 +162,7 @@ def test_rays_grazing_the_mesh_s_bounds_get_what_testing_every_triangle_gives():
                 d = tuple(np.where(np.arange(3) == axis, np.sign(d[axis]) or 1.0, 0.0))
                 o = tuple(np.where(np.arange(3) == axis, o, target))
             for t_max in (math.inf, float(np.linalg.norm(np.subtract(target, o))) * (1 + 1e-12)):
-                ts, ahead = brute_force(tris, o, d, t_max)
-                t, part = mesh.hit(f, tris, nodes_f, nodes_i, flat, o, d, t_max)
-                assert t == (ts[ahead].min() if ahead.any() else math.inf), (o, d, t_max)
-                assert mesh.occludes(f, tris, nodes_f, nodes_i, flat, o, d, t_max) == bool(ahead.any())
-                assert mesh.crossings(f, tris, nodes_f, nodes_i, flat, o, d, t_max)[0] == ahead.sum()
-                met += bool(ahead.any())
+                met += assert_walks_match(f, tris, nodes_f, nodes_i, o, d, t_max)
     assert met > 100
 
 
