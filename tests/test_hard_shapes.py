@@ -148,6 +148,32 @@ def test_case11_slab_test_with_a_zero_direction_component():
         assert np.isfinite(p).all() and n == normal, (o, n)
 
 
+
+def test_a_box_s_shadow_test_agrees_with_counting_its_crossings():
+    """A shadow ray past an opaque box asks only whether it meets the box, and turns away
+    before any division a ray outside a slab that does not move towards it. On every
+    kind of ray (from outside, inside, on a face; along an axis, away from the box,
+    towards it, tangent along a face; a transformed box too) the answer is the one the
+    recorded ray tree gets by counting crossings."""
+    rng = np.random.default_rng(11)
+    for transform in (None, {"scale": [2, 0.5, 1], "rotate": {"axis": [1, 2, 3], "degrees": 30}}):
+        box = {"shape": "box", "min": [-1, -0.25, -2], "max": [1, 0, 2]}
+        P = pack(make_scene({"object": [{**box, "transform": transform} if transform else box]}))
+        starts = np.concatenate([rng.uniform(-3, 3, (300, 3)),
+                                 rng.choice([-1.0, -0.25, 0.0, 1.0, 2.0, -2.0], (300, 3)),   # on faces, edges
+                                 rng.uniform(-0.5, 0.5, (100, 3)) * [1, 0.2, 3] + [0, -0.1, 0]])  # inside
+        agreed = blocked = 0
+        for o in starts:
+            for d in (*rng.normal(size=(4, 3)), *np.eye(3), *-np.eye(3), (1.0, 0.0, 1.0), (0.0, -0.0, -1.0)):
+                d = tuple(np.divide(d, np.linalg.norm(d)))
+                for t_max in (0.5, 3.0, INF):
+                    count, _ = tracer.kernel.dispatch.crossings(P, 0, tuple(o), d, t_max)
+                    meets = tracer.kernel.dispatch.occludes(P, 0, tuple(o), d, t_max)
+                    assert meets == (count > 0), (transform, tuple(o), d, t_max)
+                    agreed += 1
+                    blocked += meets
+        assert 0.1 < blocked / agreed < 0.9     # both answers are common among these rays
+
 def coplanar_scene(box_first: bool):
     """A floor plane y = 0 lying on the top face of a box: red plane, blue box."""
     objects = [{"shape": "plane", "point": [0, 0, 0], "normal": [0, 1, 0], "material": "red"},

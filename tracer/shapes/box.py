@@ -94,6 +94,18 @@ def crossings(f, o, d, t_max):
 
 
 @jit
+def occludes(f, o, d, t_max):
+    """Does the segment 0 < t < t_max meet the box? A ray outside a slab and not moving
+    towards it never enters (found before any division: a shadow ray from above the
+    floor to a light above it); otherwise whether it crosses the surface in the segment."""
+    if ((o[0] > f[3] and d[0] >= 0.0) or (o[0] < f[0] and d[0] <= 0.0)
+            or (o[1] > f[4] and d[1] >= 0.0) or (o[1] < f[1] and d[1] <= 0.0)
+            or (o[2] > f[5] and d[2] >= 0.0) or (o[2] < f[2] and d[2] <= 0.0)):
+        return False
+    return crossings(f, o, d, t_max)[0] > 0
+
+
+@jit
 def surface(f, part, o, d, t):
     """The face coordinate set exactly (the others clamped into the box); N = ±axis."""
     p = madd(o, d, t)
