@@ -97,12 +97,14 @@ def edge_functions(pa, pb, pc, sx, sy, sz):
     u = cx * by - cy * bx
     v = ax * cy - ay * cx
     w = bx * ay - by * ax
-    if (u < 0.0 or v < 0.0 or w < 0.0) and (u > 0.0 or v > 0.0 or w > 0.0):
-        return INF, 0.0, 0.0, 0.0, 0.0
     det = u + v + w
-    if det == 0.0:
-        return INF, 0.0, 0.0, 0.0, 0.0
-    return (u * pa[2] + v * pb[2] + w * pc[2]) * sz / det, u, v, w, det
+    t = (u * pa[2] + v * pb[2] + w * pc[2]) * sz / det
+    # U, V, W of mixed signs: the ray passes outside; all zero: the triangle is edge-on.
+    # Tested without branching (| and & do not short-circuit), the miss chosen by selects:
+    # whether a ray meets a leaf's triangle is not a branch the processor can predict.
+    miss = (((u < 0.0) | (v < 0.0) | (w < 0.0)) & ((u > 0.0) | (v > 0.0) | (w > 0.0))) | (det == 0.0)
+    return (INF if miss else t), (0.0 if miss else u), (0.0 if miss else v), (0.0 if miss else w), \
+        (0.0 if miss else det)
 
 
 @inline
