@@ -66,6 +66,21 @@ def test_every_format_pyvista_reads_gives_the_same_triangles_and_picture(tmp_pat
         assert np.abs(image - first).max() < 1e-6, suffix      # STL and glTF hold float32 vertices
 
 
+def test_inspect_names_the_triangle_a_ray_hits_in_text_and_json(tmp_path):
+    """The file's octahedron seen head on: a pixel near the centre meets one of the four
+    faces around its vertex nearest the eye, (0, 0, −1), and `raytree inspect` names that
+    face of the file (its index in the file's faces), in the text and in the JSON alike."""
+    scene = scene_with(write_formats(tmp_path)["ply"], tmp_path)
+    text = subprocess.run([sys.executable, "-m", "viewer.cli", "inspect", str(scene), "--pixel", "12", "9"],
+                          capture_output=True, text=True)
+    data = subprocess.run([sys.executable, "-m", "viewer.cli", "inspect", str(scene), "--pixel", "12", "9", "--json"],
+                          capture_output=True, text=True)
+    assert text.returncode == 0 and data.returncode == 0, text.stderr + data.stderr
+    face = json.loads(data.stdout)["samples"][0]["hit"]["triangle"]
+    assert face in range(4, 8)                     # a face with vertex 5 (0, 0, −1): the side the eye sees
+    assert f"(object 0, triangle {face})" in text.stdout.splitlines()[2]
+
+
 @pytest.mark.parametrize("content, message", [
     (None, r"file 'gone\.ply' not found"),
     (b"", r"file 'bad\.ply' (holds no triangles|is unreadable)"),

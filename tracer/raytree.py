@@ -246,7 +246,8 @@ def format_tree(tree: PixelTree, scene: Scene, digits: int = 4) -> str:
             return
         h = ray.hit
         side = "entering" if h.entering else "leaving"
-        lines.append(f"{pad}hits {h.object_name} (object {h.object}) at t = {h.t:.{digits}g}, "
+        face = "" if h.triangle is None else f", triangle {h.triangle}"
+        lines.append(f"{pad}hits {h.object_name} (object {h.object}{face}) at t = {h.t:.{digits}g}, "
                      f"point {vec(h.point)}, normal {vec(h.normal)}, {side}")
         lines.append(f"{pad}ambient ka·Ia·Od = {vec(h.ambient)}   (Od = {vec(h.surface_color)})")
         for s in ray.shadow:
