@@ -49,7 +49,7 @@ class Config:
     scaling_spheres: tuple = (1, 3, 10, 30, 100, 300, 1000)
     scaling_triangles: tuple = (1_000, 4_000, 16_000, 64_000, 256_000, 1_000_000)
     scaling_lights: tuple = (1, 2, 4, 8, 16)
-    #: The viewer's full-pass target (issue 12: a 1-sample pass at 640×480 in 150 ms):
+    #: The viewer's full-pass target (a 1-sample pass at 640×480 in 150 ms):
     #: a setting is "live" if its pass, scaled to 640×480 pixels, fits this.
     live_seconds_640x480: float = 0.15
     extra: dict = field(default_factory=dict)

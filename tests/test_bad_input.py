@@ -1,5 +1,5 @@
-"""Bad input never crashes, hangs or paints NaN (issue 11): one test per class of the issue,
-each with its own examples, run through the ``raytree`` command in-process.
+"""Bad input never crashes, hangs or paints NaN: one test per class of bad input, each
+with its own examples, run through the ``raytree`` command in-process.
 
 The contract: exit 0 with a finite image (or tree), or exit 2 with one line on stderr
 that names the file (or the option, or the output path); never a traceback, a numpy

@@ -1,4 +1,4 @@
-"""Fuzzing the ``raytree`` command with scenes and command lines of its own (issue 11).
+"""Fuzzing the ``raytree`` command with scenes and command lines of its own.
 
 Seeded hypothesis strategies build valid scenes (every shape, the cylinder and an inline
 mesh among them; transforms; materials, checkers; lights) and mutate them: values (huge,

@@ -1,6 +1,6 @@
 """Every way into the viewer passes the scene file's checks: an edit in a panel, a scene
 set by a script, a session file. A refusal keeps the last valid state and says why, in
-the loader's words (issue 13, "what broke" 1 and 2)."""
+the loader's words."""
 
 import math
 
@@ -29,7 +29,7 @@ def file_message(scene, table, key, value):
     return str(refused.value)
 
 
-BAD_EDITS = [   # (what the issue typed, the state method and its arguments, the scene-file table)
+BAD_EDITS = [   # (what a user typed, the state method and its arguments, the scene-file table)
     ("VRP x typed as 1e308 (inf in a float field)", "set_camera", {"vrp": (math.inf, 1.0, 3.0)}, "camera"),
     ("nan for VRP z", "set_camera", {"vrp": (0.0, 1.0, math.nan)}, "camera"),
     ("wl > wr", "set_camera", {"window": (1.0, -1.0, -0.75, 0.75)}, "camera"),

@@ -1,6 +1,6 @@
 """The viewer worked as a user works it, headless: the whole frame in an EGL framebuffer,
 scripted mouse, keys and typed text through ImGui's io (tests/gui_driver.py). One test
-per defect of issue 13, then a seeded random-input run."""
+per defect found by driving it so, then a seeded random-input run."""
 
 import json
 import os
@@ -320,7 +320,8 @@ SEED = int(os.environ.get("RAYTREE_GUI_SEED", "13"))
 #: llvmpipe's shaders compiled, the font baked at new sizes), and over the whole run.
 RSS_GROWTH_MB, RSS_WARM_GROWTH_MB = 500.0, 150.0
 # What gets typed into fields: what broke the viewer before, and plain values. Whole numbers
-# stay small: this loader has no image-size limit yet (issue 11), and 100000 x 240 is 5 GB.
+# stay small: a field takes any size the loader allows (up to tracer.limits.MAX_PIXELS),
+# and tracing a picture that large would take the run's whole time.
 TOKENS = ["nan", "inf", "-inf", "1e308", "-1e308", "1e-320", "0", "-0", "-1", "1", "2", "2.4", "-2.4", "0.5",
           "12", "100", "240", "-360", "360", "1e6", "320", "abc", "", "  ", "3,4", "0x10", "1e", "--1", "+7"]
 KEYS = ["up_arrow", "down_arrow", "left_arrow", "right_arrow", "escape", "r", "v", "b", "f", "slash", "f1",
