@@ -148,7 +148,6 @@ def test_case11_slab_test_with_a_zero_direction_component():
         assert np.isfinite(p).all() and n == normal, (o, n)
 
 
-
 def test_a_box_s_shadow_test_agrees_with_counting_its_crossings():
     """A shadow ray past an opaque box asks only whether it meets the box, and turns away
     before any division a ray outside a slab that does not move towards it. On every
@@ -173,6 +172,7 @@ def test_a_box_s_shadow_test_agrees_with_counting_its_crossings():
                     agreed += 1
                     blocked += meets
         assert 0.1 < blocked / agreed < 0.9     # both answers are common among these rays
+
 
 def coplanar_scene(box_first: bool):
     """A floor plane y = 0 lying on the top face of a box: red plane, blue box."""

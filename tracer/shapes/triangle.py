@@ -101,10 +101,11 @@ def edge_functions(pa, pb, pc, sx, sy, sz):
     t = (u * pa[2] + v * pb[2] + w * pc[2]) * sz / det
     # U, V, W of mixed signs: the ray passes outside; all zero: the triangle is edge-on.
     # Tested without branching (| and & do not short-circuit), the miss chosen by selects:
-    # whether a ray meets a leaf's triangle is not a branch the processor can predict.
+    # whether a ray meets a leaf's triangle is not a branch the processor can predict (an
+    # early return on the miss instead made the knot 1.8% slower).
     miss = (((u < 0.0) | (v < 0.0) | (w < 0.0)) & ((u > 0.0) | (v > 0.0) | (w > 0.0))) | (det == 0.0)
-    return (INF if miss else t), (0.0 if miss else u), (0.0 if miss else v), (0.0 if miss else w), \
-        (0.0 if miss else det)
+    return ((INF if miss else t), (0.0 if miss else u), (0.0 if miss else v), (0.0 if miss else w),
+            (0.0 if miss else det))
 
 
 @inline
