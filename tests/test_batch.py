@@ -1,7 +1,8 @@
 """The image kernel's batches (tracer.kernel.batch): rays taken a batch at a time give
 each pixel the value its own tree gives, the pool of waiting rays is as large as it
 must be and no larger, and the box's slab test written as selects (so a batch runs it
-in vector registers) answers as the branching one did."""
+in vector registers) answers as the branching one did; and each worker's arrays lie
+where no two of their rows alias."""
 
 import math
 
@@ -49,7 +50,7 @@ def run_in_python(scene, pool_rows=None):
     pixels = tracing.all_pixels(width, height)
     assert len(pixels) <= batch.BATCH
     max_depth = scene.render.max_depth
-    pool, work, hits = (a[0] for a in batch.work_for(max_depth, 1))
+    pool, work, hits = batch.work_for(max_depth, 1)[0]
     if pool_rows is not None:
         pool = np.empty((pool_rows, pool.shape[1]))
     out, counts = np.empty((len(pixels), 3)), np.zeros(7, np.int64)
@@ -144,3 +145,21 @@ def test_the_slab_test_as_selects_answers_as_the_branching_one():
         assert box.slabs.py_func(lo, hi, o, d) == want and compiled(lo, hi, o, d) == want, (o, d)
         checked += 1
     assert checked > 2500
+
+
+@pytest.mark.parametrize("workers", [1, 2, 3])
+def test_no_two_rows_of_a_worker_s_batch_and_hits_begin_near_each_other_modulo_4096(workers):
+    """A core takes a load whose address matches an in-flight store's last 12 bits to
+    wait for it; rows 1,024 bytes apart (BATCH floats) put every fourth row of the batch
+    on the same 12 bits, and np.empty put one worker's hits 16 bytes past its batch's
+    rows, which made it 30% slower than the other."""
+    from tracer.kernel import batch  # noqa: PLC0415
+
+    work = batch.work_for(5, workers)
+    assert len(work) == workers
+    for pool, rays, hits in work:
+        assert pool.shape == (batch.pool_size(5), pool.shape[1]) and rays.shape[1] >= batch.BATCH
+        assert hits.shape == (3, rays.shape[1]) and all(a.flags.c_contiguous for a in (pool, rays, hits))
+        starts = [row.ctypes.data % 4096 for a in (rays, hits) for row in a]
+        gaps = [min((x - y) % 4096, (y - x) % 4096) for k, x in enumerate(starts) for y in starts[k + 1:]]
+        assert min(gaps) >= 160, sorted(gaps)[:5]

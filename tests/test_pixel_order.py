@@ -79,7 +79,7 @@ def test_every_run_is_traced_once_whatever_the_workers(workers):
     counts = np.zeros((workers, 16), np.int64)
     next_run = np.zeros(1, np.int64)
     work = k.work_for(3, workers)
-    tracing._side_by_side(lambda w: k.render_runs(packed, pixels, 0, 1, out, np.arange(len(pixels)), *work, counts,
+    tracing._side_by_side(lambda w: k.render_runs(packed, pixels, 0, 1, out, np.arange(len(pixels)), *work[w], counts,
                                                   next_run, w), workers)
     assert np.array_equal(out, expected)
     assert np.array_equal(counts[:, :4].sum(axis=0), expected_counts)

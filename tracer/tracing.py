@@ -173,9 +173,9 @@ def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int,
     next_run = np.zeros(1, np.int64)
     what = "image" if precision == "float64" else f"{precision} image"
     if what not in _compiled:
-        _announce_compile(what, lambda: k.render_runs(packed, pixels[:0], 0, 0, out[:0], rows[:0], *work, counts,
+        _announce_compile(what, lambda: k.render_runs(packed, pixels[:0], 0, 0, out[:0], rows[:0], *work[0], counts,
                                                       np.zeros(1, np.int64), 0))
-    _side_by_side(lambda w: k.render_runs(packed, pixels, s0, s1, out, rows, *work, counts, next_run, w), workers)
+    _side_by_side(lambda w: k.render_runs(packed, pixels, s0, s1, out, rows, *work[w], counts, next_run, w), workers)
     return out, counts[:, :4].sum(axis=0)
 
 

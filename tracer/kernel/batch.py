@@ -62,12 +62,35 @@ def pool_size(max_depth: int) -> int:
     return BATCH * 2 * max(max_depth, 1)
 
 
-def work_for(max_depth: int, workers: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+# Where each of a worker's arrays lies in memory, in bytes. A processor core that loads
+# from an address whose last 12 bits match those of a store still in flight takes the
+# load to depend on the store ("4K aliasing"), and stalls. Batch rows BATCH floats long
+# (1,024 bytes) put every fourth row at the same column on the same 12 bits, and where
+# np.empty happened to put the hits 16 bytes past the batch's rows modulo 4,096 every
+# row of the hits too: that worker traced 30% fewer pixels than the other in the same
+# time (docs/speed.md). With rows 1,312 bytes apart, and the hits 192 bytes past a page
+# boundary where the batch starts on one, no two of their 24 rows begin within 160 bytes
+# of each other modulo 4,096 (4,096 / 24 is the most there can be: 170).
+_ROW_BYTES, _BATCH_AT, _HITS_AT, _POOL_AT = 1312, 0, 192, 2048
+_PAGE = 4096
+
+
+def _placed(shape: tuple[int, ...], at: int) -> np.ndarray:
+    """An empty C-contiguous REAL array of ``shape`` whose data begins ``at`` bytes past a
+    4,096-byte boundary."""
+    size, item = int(np.prod(shape)), np.dtype(REAL).itemsize
+    raw = np.empty(size + 2 * _PAGE // item, REAL)
+    start = (at - raw.ctypes.data) % _PAGE // item
+    return raw[start:start + size].reshape(shape)
+
+
+def work_for(max_depth: int, workers: int) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """What each of ``workers`` tracing runs at once works in: its ray pool (a ray a
-    row), its batch (a ray a column, and the pixel sums) and the batch's hits (t,
-    object, part)."""
-    return (np.empty((workers, pool_size(max_depth), RAY_FIELDS), REAL),
-            np.empty((workers, _BATCH_ROWS, BATCH), REAL), np.empty((workers, 3, BATCH), REAL))
+    row), its batch (a ray a column, and the pixel sums; BATCH columns used of each row)
+    and the batch's hits (t, object, part), each placed so that their rows do not alias."""
+    row = _ROW_BYTES // np.dtype(REAL).itemsize
+    return [(_placed((pool_size(max_depth), RAY_FIELDS), _POOL_AT), _placed((_BATCH_ROWS, row), _BATCH_AT),
+             _placed((3, row), _HITS_AT)) for _ in range(workers)]
 
 
 @inline

@@ -168,7 +168,7 @@ _RUN = BATCH
 
 
 @jit
-def render_runs(packed, pixels, s0, s1, out, rows, pools, batches, hits, counts, next_run, w):
+def render_runs(packed, pixels, s0, s1, out, rows, pool, batch, hits, counts, next_run, w):
     """Worker w's share of tracing samples s0..s1−1 of each (i, j) in ``pixels`` into
     ``out`` (sums): pixel k's into row ``rows[k]`` of it.
 
@@ -176,7 +176,7 @@ def render_runs(packed, pixels, s0, s1, out, rows, pools, batches, hits, counts,
     worker (tracing.render_pixels starts one a thread, all on the same ``next_run``)
     takes the next run nobody has taken (``next_run[0]``, counted atomically) until none
     is left, so a thread that the machine slows, or that drew the harder pixels, takes
-    fewer of them. Worker w works in ``pools[w]``, ``batches[w]`` and ``hits[w]``
+    fewer of them. Worker w works in its own ``pool``, ``batch`` and ``hits``
     (batch.work_for) and adds its rays by kind to ``counts[w]``. A run is the same
     pixels whichever worker takes it, and is traced the same way, so the image is the
     same to the bit. Nothing is allocated here (see vec.OPTIONS), and the GIL is not
@@ -188,6 +188,5 @@ def render_runs(packed, pixels, s0, s1, out, rows, pools, batches, hits, counts,
     run = take(next_run)
     while run < runs:
         start = run * _RUN
-        trace_run(packed, pixels, start, min(start + _RUN, n), s0, s1, out, rows, pools[w], batches[w], hits[w],
-                  counts[w], rc)
+        trace_run(packed, pixels, start, min(start + _RUN, n), s0, s1, out, rows, pool, batch, hits, counts[w], rc)
         run = take(next_run)
