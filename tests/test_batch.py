@@ -11,6 +11,7 @@ import pytest
 
 import tracer
 from tracer import reference, tracing
+from tracer.layout import RAY_FIELDS
 from tracer.pack import pack
 
 from conftest import make_scene
@@ -158,7 +159,7 @@ def test_no_two_rows_of_a_worker_s_batch_and_hits_begin_near_each_other_modulo_4
     work = batch.work_for(5, workers)
     assert len(work) == workers
     for pool, rays, hits in work:
-        assert pool.shape == (batch.pool_size(5), pool.shape[1]) and rays.shape[1] >= batch.BATCH
+        assert pool.shape == (batch.pool_size(5), RAY_FIELDS) and rays.shape[1] >= batch.BATCH
         assert hits.shape == (3, rays.shape[1]) and all(a.flags.c_contiguous for a in (pool, rays, hits))
         starts = [row.ctypes.data % 4096 for a in (rays, hits) for row in a]
         gaps = [min((x - y) % 4096, (y - x) % 4096) for k, x in enumerate(starts) for y in starts[k + 1:]]

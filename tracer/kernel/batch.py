@@ -70,7 +70,8 @@ def pool_size(max_depth: int) -> int:
 # row of the hits too: that worker traced 30% fewer pixels than the other in the same
 # time (docs/speed.md). With rows 1,312 bytes apart, and the hits 192 bytes past a page
 # boundary where the batch starts on one, no two of their 24 rows begin within 160 bytes
-# of each other modulo 4,096 (4,096 / 24 is the most there can be: 170).
+# of each other modulo 4,096 (4,096 / 24 is the most there can be: 170). Where the pool
+# lies made no difference (its rows are read and written a ray at a time).
 _ROW_BYTES, _BATCH_AT, _HITS_AT, _POOL_AT = 1312, 0, 192, 2048
 _PAGE = 4096
 
@@ -79,7 +80,7 @@ def _placed(shape: tuple[int, ...], at: int) -> np.ndarray:
     """An empty C-contiguous REAL array of ``shape`` whose data begins ``at`` bytes past a
     4,096-byte boundary."""
     size, item = int(np.prod(shape)), np.dtype(REAL).itemsize
-    raw = np.empty(size + 2 * _PAGE // item, REAL)
+    raw = np.empty(size + _PAGE // item, REAL)   # room to start up to a page late
     start = (at - raw.ctypes.data) % _PAGE // item
     return raw[start:start + size].reshape(shape)
 
