@@ -50,13 +50,12 @@ def run_in_python(scene, pool_rows=None):
     width, height = scene.image.width, scene.image.height
     pixels = tracing.all_pixels(width, height)
     assert len(pixels) <= batch.BATCH
-    max_depth = scene.render.max_depth
-    pool, work, hits = batch.work_for(max_depth, 1)[0]
+    pool, work, hits, casters = batch.work_for(packed, 1)[0]
     if pool_rows is not None:
         pool = np.empty((pool_rows, pool.shape[1]))
     out, counts = np.empty((len(pixels), 3)), np.zeros(7, np.int64)
     batch_as_python()["trace_run"](packed, pixels, 0, len(pixels), 0, 1, out, np.arange(len(pixels)),
-                                   pool, work, hits, counts, counts[4:])
+                                   pool, work, hits, casters, counts, counts[4:])
     return out.reshape(height, width, 3), counts[:4]
 
 
@@ -156,9 +155,9 @@ def test_no_two_rows_of_a_worker_s_batch_and_hits_begin_near_each_other_modulo_4
     rows, which made it 30% slower than the other."""
     from tracer.kernel import batch  # noqa: PLC0415
 
-    work = batch.work_for(5, workers)
+    work = batch.work_for(pack(tracer.load_scene().with_settings(max_depth=5)), workers)
     assert len(work) == workers
-    for pool, rays, hits in work:
+    for pool, rays, hits, _ in work:
         assert pool.shape == (batch.pool_size(5), RAY_FIELDS) and rays.shape[1] >= batch.BATCH
         assert hits.shape == (3, rays.shape[1]) and all(a.flags.c_contiguous for a in (pool, rays, hits))
         starts = [row.ctypes.data % 4096 for a in (rays, hits) for row in a]

@@ -78,7 +78,7 @@ def test_every_run_is_traced_once_whatever_the_workers(workers):
     out = np.full((len(pixels), 3), np.nan)
     counts = np.zeros((workers, 16), np.int64)
     next_run = np.zeros(1, np.int64)
-    work = k.work_for(3, workers)
+    work = k.work_for(packed, workers)
     tracing._side_by_side(lambda w: k.render_runs(packed, pixels, 0, 1, out, np.arange(len(pixels)), *work[w], counts,
                                                   next_run, w), workers)
     assert np.array_equal(out, expected)

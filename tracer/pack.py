@@ -32,6 +32,7 @@ class Packed(NamedTuple):
     bvh_i: np.ndarray    # (nodes, WIDTH) int64 children: ref << 32 | triangle count
     mat: np.ndarray      # (objects, MAT_FIELDS): each object's material, checker included
     lights: np.ndarray   # (lights, LIGHT_FIELDS)
+    bound: np.ndarray    # (objects, 4) a world-space sphere around each object: centre, radius (inf: unbounded)
     fp: np.ndarray       # (FLOAT_FIELDS,)
     ip: np.ndarray       # (INT_FIELDS,)
 
@@ -51,6 +52,7 @@ def pack(scene: Scene, offset_scale: float | None = None, precision: str = "floa
     obj_inv = np.zeros((n, 3, 4))
     obj_fwd = np.zeros((n, 3, 4))
     obj_nrm = np.zeros((n, 3, 3))
+    bound = np.zeros((n, 4))
     mat = np.zeros((n, L.MAT_FIELDS))
     tables = {"triangles": [], "faces": [], "normals": [], "bvh_f": [], "bvh_i": []}
     tri_count = node_count = 0
@@ -64,6 +66,7 @@ def pack(scene: Scene, offset_scale: float | None = None, precision: str = "floa
         obj_nrm[obj] = inverse[:3, :3].T
         row, extra = shapes.of(thing.shape).pack(thing.shape)
         obj_f[obj, :len(row)] = row
+        bound[obj] = _bounding_sphere(thing, forward)
         if "triangles" in extra:
             obj_i[obj, L.O_TRI_START], obj_i[obj, L.O_TRI_COUNT] = tri_count, len(extra["triangles"])
             tables["triangles"].append(extra["triangles"])
@@ -86,7 +89,7 @@ def pack(scene: Scene, offset_scale: float | None = None, precision: str = "floa
         tri_normals=_normals(tables["triangles"], tables["normals"]),
         bvh_f=_joined(tables["bvh_f"], (0, 6 * bvh.WIDTH), np.float32),
         bvh_i=_joined(tables["bvh_i"], (0, bvh.WIDTH), np.int64),
-        mat=mat, lights=lights,
+        mat=mat, lights=lights, bound=bound,
         fp=_float_settings(scene, offset_scale), ip=_int_settings(scene),
     )
     if precision == "float32":
@@ -116,6 +119,26 @@ def _normals(triangles: list, normals: list) -> np.ndarray:
 
 def _joined(parts: list, empty_shape: tuple, dtype) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate(parts), dtype=dtype) if parts else np.zeros(empty_shape, dtype)
+
+
+def _bounding_sphere(thing, forward: np.ndarray) -> tuple[float, float, float, float]:
+    """A sphere in world space that holds the object: its own for a sphere, else the one
+    about the middle of its bounds' box through the farthest corner; radius inf for a
+    plane. Grown by 1e-6 of its numbers' size, so that rounded to float32 it still holds
+    the object."""
+    shape = thing.shape
+    if thing.kind == "sphere":
+        center = forward[:3, :3] @ np.asarray(shape.center, np.float64) + forward[:3, 3]
+        radius = shape.radius * np.linalg.norm(forward[:3, :3], 2)
+    else:
+        points = shapes.of(shape).bounds(shape)
+        if points is None:
+            return (0.0, 0.0, 0.0, math.inf)
+        points = np.asarray(points, np.float64) @ forward[:3, :3].T + forward[:3, 3]
+        center = (points.min(axis=0) + points.max(axis=0)) / 2
+        radius = float(np.sqrt(((points - center) ** 2).sum(axis=1).max()))
+    radius += 1e-6 * (float(np.abs(center).max()) + radius)
+    return (*center.tolist(), radius)
 
 
 def _material_row(m) -> np.ndarray:

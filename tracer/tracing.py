@@ -165,9 +165,8 @@ def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int,
     if rows.shape != (len(pixels),):
         raise ValueError(f"rows must give one row for each of the {len(pixels)} pixels, got shape {rows.shape}")
     out = np.empty((len(pixels), 3))          # the kernel writes every row
-    max_depth = int(packed.ip[L.IP_MAX_DEPTH])
     workers = workers_for(len(pixels))        # each takes the next run of pixels left
-    work = k.work_for(max_depth, workers)
+    work = k.work_for(packed, workers)
     # rays by kind (4), then the unused recording counters: 16 a row, so two threads never share a cache line
     counts = np.zeros((workers, 16), np.int64)
     next_run = np.zeros(1, np.int64)

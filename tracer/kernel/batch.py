@@ -10,9 +10,16 @@ children in the pool::
     while the pool holds rays:
         batch ← the last BATCH rays put in it
         nearest hit of every ray of the batch, object by object
+            (only the objects some ray of the batch may meet)
+        for each light: the objects that may shadow some hit of the batch
         for each ray:  its tree += w·background            (a miss)
                        its tree += w·I_local, children → pool   (a hit)
         once the pool is empty: each tree's sum into its pixel
+
+An object is left out of a batch's tests only where its bounding sphere lies too far
+from all of the batch's rays to be met (:func:`may_be_hit`, :func:`shadow_casters`), so
+every answer is the one testing it would have given: a scene of a thousand small balls
+pays for the few near each batch, not for all of them.
 
 It is the recursion I = I_local + kr·I(R) + kt·I(T) (slide 27) expanded as in
 :func:`tracer.kernel.trace.trace_ray`, a pixel being Σ w·I_local over its tree: the
@@ -27,14 +34,16 @@ records come from ``trace_ray``, whose sum adds the same terms in its own order 
 two agree to an ulp).
 """
 
+import math
+
 import numpy as np
 
 from tracer.kernel.dispatch import cannot_rehit, hit_batch
 from tracer.kernel.rays import child_stop, primary_ray
 from tracer.kernel.shade import reflected, shade_hit, spawn, transmitted
-from tracer.kernel.vec import INF, REAL, inline, jit, row3
+from tracer.kernel.vec import INF, REAL, dot, inline, jit, max_abs, mul, norm, row3, sub
 from tracer.layout import (
-    FP_BACKGROUND, M_IOR, M_KR, M_KT, O_KIND, PRIMARY, R_DEPTH, R_KIND, R_SKIP, R_TREE,
+    FP_BACKGROUND, FP_OFFSET, IP_MAX_DEPTH, L_POSITION, M_IOR, M_KR, M_KT, O_KIND, PRIMARY, R_DEPTH, R_KIND, R_SKIP, R_TREE,
     R_WEIGHT, RAY_FIELDS, REFLECTED, TRANSMITTED,
 )
 
@@ -43,6 +52,11 @@ from tracer.layout import (
 #: 1-2.5% faster on the Whitted, glass and knot images, 32 was 7% slower and 256 no
 #: better (docs/speed.md).
 BATCH = 128
+#: How far past its bounding sphere an object is still kept for a batch's rays
+#: (may_be_hit, shadow_casters), relative to the size of the numbers: 2⁻²⁰, ~1e10 times
+#: a float64 rounding and 16 times a float32 one, and four times the offset of a
+#: secondary ray's origin besides (_margin).
+CULL_MARGIN = REAL(2.0 ** -20)
 # The batch's rows past a ray's fields: the run's pixel sums (column q: pixel q), and
 # the trees' (column k: the tree of the wave's k-th primary ray): its sum and that
 # sum's rounding error, and its pixel.
@@ -85,13 +99,18 @@ def _placed(shape: tuple[int, ...], at: int) -> np.ndarray:
     return raw[start:start + size].reshape(shape)
 
 
-def work_for(max_depth: int, workers: int) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """What each of ``workers`` tracing runs at once works in: its ray pool (a ray a
-    row), its batch (a ray a column, and the pixel sums; BATCH columns used of each row)
-    and the batch's hits (t, object, part), each placed so that their rows do not alias."""
+def work_for(packed, workers: int) -> list[tuple[np.ndarray, ...]]:
+    """What each of ``workers`` tracing the scene ``packed`` at once works in: its ray pool
+    (a ray a row), its batch (a ray a column, and the pixel sums; BATCH columns used of
+    each row) and the batch's hits (t, object, part), each placed so that their rows do
+    not alias; and its lists of the objects a batch's rays may meet (a row for each
+    light's shadow rays, :func:`shadow_casters`, and one for the rays themselves,
+    :func:`may_be_hit`: a count, then the objects)."""
     row = _ROW_BYTES // np.dtype(REAL).itemsize
-    return [(_placed((pool_size(max_depth), RAY_FIELDS), _POOL_AT), _placed((_BATCH_ROWS, row), _BATCH_AT),
-             _placed((3, row), _HITS_AT)) for _ in range(workers)]
+    lights, objects = packed.lights.shape[0], packed.obj_i.shape[0]
+    return [(_placed((pool_size(int(packed.ip[IP_MAX_DEPTH])), RAY_FIELDS), _POOL_AT),
+             _placed((_BATCH_ROWS, row), _BATCH_AT), _placed((3, row), _HITS_AT),
+             np.empty((lights + 1, objects + 1), REAL)) for _ in range(workers)]
 
 
 @inline
@@ -132,18 +151,129 @@ def _add_to_tree(batch, tree, c, w):
 
 
 @inline
-def _nearest(packed, batch, n, hits):
+def _nearest(packed, batch, n, hits, casters):
     """The closest hit of rays 0..n−1 of the batch over all objects but the one each
-    cannot hit (slide 14); ties go to the earlier object, as in trace._nearest."""
+    cannot hit (slide 14); ties go to the earlier object, as in trace._nearest. Only
+    the objects that some ray of the batch may meet are tested (:func:`may_be_hit`)."""
     tt, oo, pp = hits[0], hits[1], hits[2]
     for k in range(n):
         tt[k], oo[k], pp[k] = INF, -1.0, -1.0
-    for obj in range(packed.obj_i.shape[0]):
+    row = packed.lights.shape[0]
+    may_be_hit(packed, batch, n, casters, row)
+    for i in range(int(casters[row, 0])):
+        obj = int(casters[row, 1 + i])
         hit_batch(packed, obj, packed.obj_i[obj, O_KIND], batch, n, tt, oo, pp)
 
 
+@inline
+def may_be_hit(packed, batch, n, casters, row):
+    """Row ``row`` of ``casters``: how many objects, then which (in order), some ray of
+    0..n−1 of the batch may meet.
+
+    The rays start within ρ of m (the centre and half diagonal of the box around their
+    origins) and go in directions within θ of a (their mean direction, made unit; cos θ
+    the least d·a), so every point of them lies within ρ of the cone of apex m, axis a
+    and half-angle θ. An object whose bounding sphere (c, r) is farther than r + ρ from
+    that cone is met by none, with the margin of :func:`shadow_casters`. The distance
+    from c to the cone is |c − m|·sin(φ − θ), φ the angle between c − m and a, or |c − m|
+    where φ − θ is over 90°. A batch whose cone is wider than a half-space keeps every object.
+    """
+    lo0, lo1, lo2, hi0, hi1, hi2, a0, a1, a2 = INF, INF, INF, -INF, -INF, -INF, 0.0, 0.0, 0.0
+    for k in range(n):
+        lo0, lo1, lo2 = min(lo0, batch[0, k]), min(lo1, batch[1, k]), min(lo2, batch[2, k])
+        hi0, hi1, hi2 = max(hi0, batch[0, k]), max(hi1, batch[1, k]), max(hi2, batch[2, k])
+        a0, a1, a2 = a0 + batch[3, k], a1 + batch[4, k], a2 + batch[5, k]
+    objects = packed.obj_i.shape[0]
+    length = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    cos_t = -1.0
+    if length > 0.0:
+        a0, a1, a2 = a0 / length, a1 / length, a2 / length
+        cos_t = 1.0
+        for k in range(n):
+            cos_t = min(cos_t, a0 * batch[3, k] + a1 * batch[4, k] + a2 * batch[5, k])
+    if not cos_t > 0.0:
+        for obj in range(objects):
+            casters[row, 1 + obj] = obj
+        casters[row, 0] = objects
+        return
+    cos_t = min(cos_t, 1.0)
+    sin_t = math.sqrt(1.0 - cos_t * cos_t)
+    m = (0.5 * (lo0 + hi0), 0.5 * (lo1 + hi1), 0.5 * (lo2 + hi2))
+    rho = 0.5 * math.sqrt((hi0 - lo0) ** 2 + (hi1 - lo1) ** 2 + (hi2 - lo2) ** 2)
+    count = 0
+    for obj in range(objects):
+        c, r = row3(packed.bound[obj], 0), packed.bound[obj, 3]
+        w = sub(c, m)
+        far = norm(w)
+        reach = r + rho + _margin(packed, max_abs(m) + rho + max_abs(c) + r + far)
+        keep = True
+        if far > reach:
+            cos_p = (w[0] * a0 + w[1] * a1 + w[2] * a2) / far
+            if cos_p < cos_t:               # c lies outside the cone
+                sin_p = math.sqrt(max(1.0 - cos_p * cos_p, 0.0))
+                gap = far
+                if cos_p * cos_t + sin_p * sin_t > 0.0:   # φ − θ under 90°
+                    gap = far * (sin_p * cos_t - cos_p * sin_t)
+                keep = not gap > reach
+        if keep:
+            casters[row, 1 + count] = obj
+            count += 1
+    casters[row, 0] = count
+
+
+@inline
+def _margin(packed, size):
+    """How far past an object's bounding sphere a ray whose numbers are about ``size``
+    may still meet it, as the kernel computes it: far above the rounding of the ray's
+    hit point and test, and of its origin's offset off the surface (FP_OFFSET·size at
+    most)."""
+    return (CULL_MARGIN + 4.0 * packed.fp[FP_OFFSET]) * size
+
+
+@inline
+def shadow_casters(packed, batch, n, hits, casters):
+    """Row l of ``casters``: how many objects, then which (in order), may lie on a shadow
+    ray from a hit of rays 0..n−1 of the batch to light l; the others are left out of
+    those rays' tests, which they would all have missed.
+
+    Every such ray lies within ρ of the segment from the light to m, where m and ρ are
+    the centre and half diagonal of the box around the batch's hit points o + t·d. An
+    object whose bounding sphere (c, r) is farther than r + ρ from that segment cannot
+    meet one, with a margin (:func:`_margin`) far above the distance from o + t·d to the
+    hit point the shading finds and to the shadow ray's offset origin. Left as they were
+    where the batch has no hit (and so no shadow ray).
+    """
+    lo0, lo1, lo2, hi0, hi1, hi2, size = INF, INF, INF, -INF, -INF, -INF, 0.0
+    for k in range(n):
+        hit = hits[1, k] >= 0.0
+        t = hits[0, k] if hit else 0.0
+        p0, p1, p2 = batch[0, k] + t * batch[3, k], batch[1, k] + t * batch[4, k], batch[2, k] + t * batch[5, k]
+        lo0, lo1, lo2 = min(lo0, p0) if hit else lo0, min(lo1, p1) if hit else lo1, min(lo2, p2) if hit else lo2
+        hi0, hi1, hi2 = max(hi0, p0) if hit else hi0, max(hi1, p1) if hit else hi1, max(hi2, p2) if hit else hi2
+        size = max(size, abs(batch[0, k]) + abs(batch[1, k]) + abs(batch[2, k]) + t) if hit else size
+    if not hi0 >= lo0:          # no hit: no shadow ray
+        return
+    m = (0.5 * (lo0 + hi0), 0.5 * (lo1 + hi1), 0.5 * (lo2 + hi2))
+    rho = 0.5 * math.sqrt((hi0 - lo0) ** 2 + (hi1 - lo1) ** 2 + (hi2 - lo2) ** 2)
+    objects = packed.obj_i.shape[0]
+    for light in range(packed.lights.shape[0]):
+        source = row3(packed.lights[light], L_POSITION)
+        a = sub(m, source)
+        aa = dot(a, a)
+        count = 0
+        for obj in range(objects):
+            c, r = row3(packed.bound[obj], 0), packed.bound[obj, 3]
+            w = sub(c, source)
+            s = min(max(dot(w, a) / aa, 0.0), 1.0) if aa > 0.0 else 0.0
+            gap = norm(sub(w, mul(a, s)))
+            if not gap > r + rho + _margin(packed, size + max_abs(source) + max_abs(c) + r + rho):
+                casters[light, 1 + count] = obj
+                count += 1
+        casters[light, 0] = count
+
+
 @jit
-def trace_run(packed, pixels, lo, hi, s0, s1, out, rows, pool, batch, hits, counts, rc):
+def trace_run(packed, pixels, lo, hi, s0, s1, out, rows, pool, batch, hits, casters, counts, rc):
     """Samples s0..s1−1 of pixels lo..hi−1 of ``pixels`` (at most BATCH of them) into
     ``out`` (sums, pixel k's in row ``rows[k]``); ``counts`` gains the rays by kind."""
     no_record = pool[:0, :0]
@@ -175,7 +305,8 @@ def trace_run(packed, pixels, lo, hi, s0, s1, out, rows, pool, batch, hits, coun
                 ray = pool[top + k]
                 for field in range(RAY_FIELDS):
                     batch[field, k] = ray[field]
-        _nearest(packed, batch, n, hits)
+        _nearest(packed, batch, n, hits, casters)
+        shadow_casters(packed, batch, n, hits, casters)
         for k in range(n):
             w, depth, tree = batch[R_WEIGHT, k], int(batch[R_DEPTH, k]), int(batch[R_TREE, k])
             counts[int(batch[R_KIND, k])] += 1
@@ -185,7 +316,7 @@ def trace_run(packed, pixels, lo, hi, s0, s1, out, rows, pool, batch, hits, coun
                 continue
             o, d, t, part = _get3(batch, 0, k), _get3(batch, 3, k), hits[0, k], int(hits[2, k])
             p, n_out, entering, Ng, N, eps, local, _ = shade_hit(packed, obj, part, o, d, t, -1, no_record, rc,
-                                                                  False, counts)
+                                                                  False, counts, casters)
             _add_to_tree(batch, tree, local, w)
 
             # Secondary rays (slides 17–20), as trace_ray spawns them.

@@ -102,16 +102,20 @@ def per_crossing(kt, count):
 
 
 @inline
-def shadow_transmittance(packed, o, d, t_light, early_exit, skip):
+def shadow_transmittance(packed, o, d, t_light, early_exit, skip, casters, light):
     """Sₗ: the product of kt over every surface the shadow ray crosses before the light.
 
     Returns (S, first blocker or −1, its t). Shadow rays are not refracted.
     Object ``skip`` is the one the ray leaves and cannot meet again. With
     ``early_exit`` (an image, not a recorded tree) an opaque object only asks
     whether anything of it lies on the way, and the first one found ends the ray.
+    Only the objects in row ``light`` of ``casters`` are tested (its count, then the
+    objects, in order: batch.shadow_casters), or every object where it has no rows.
     """
     s, blocker, t_block = 1.0, -1, math.inf
-    for obj in range(packed.obj_i.shape[0]):
+    everyone = casters.shape[0] == 0
+    for i in range(packed.obj_i.shape[0] if everyone else int(casters[light, 0])):
+        obj = i if everyone else int(casters[light, 1 + i])
         if obj == skip:
             continue
         if early_exit and packed.mat[obj, M_KT] == 0.0:
@@ -130,7 +134,7 @@ def shadow_transmittance(packed, o, d, t_light, early_exit, skip):
 
 
 @inline
-def local_light(packed, obj, p, N, Ng, V, n_out, eps, node, shadows, rc, record, counts):
+def local_light(packed, obj, p, N, Ng, V, n_out, eps, node, shadows, rc, record, counts, casters):
     """I_local = ka·Ia·Od + Σₗ Sₗ·Iₗ·[kd·Od·max(N·Lₗ, 0) + ks·Os·max(Rₗ·V, 0)^n]  (slide 25).
 
     Rₗ = 2(N·Lₗ)N − Lₗ; no distance attenuation. A light with N·Lₗ ≤ 0 (or at p
@@ -156,7 +160,7 @@ def local_light(packed, obj, p, N, Ng, V, n_out, eps, node, shadows, rc, record,
         t_light = distance   # from the offset origin it is longer by at most eps: no surface fits there
         counts[3] += 1
         s, blocker, t_block = shadow_transmittance(packed, origin, L, t_light, not record,
-                                                   cannot_rehit(packed, obj, L, n_out))
+                                                   cannot_rehit(packed, obj, L, n_out), casters, light)
         r_dot_v = max(dot(madd(mul(N, 2.0 * n_dot_l), L, -1.0), V), 0.0)
         spec = ks * phong_power(r_dot_v, shininess) if ks > 0.0 else 0.0
         il = row3(packed.lights[light], L_INTENSITY)
@@ -183,7 +187,7 @@ def local_light(packed, obj, p, N, Ng, V, n_out, eps, node, shadows, rc, record,
 
 
 @inline
-def shade_hit(packed, obj, part, o, d, t, node, shadows, rc, record, counts):
+def shade_hit(packed, obj, part, o, d, t, node, shadows, rc, record, counts, casters):
     """The ray o + t·d's hit on object ``obj`` shaded (slides 14, 25–26): the point p, its
     outward normal, whether the ray enters the object, the geometric normal Ng facing the
     ray, the shading normal N (Ng itself but on a smooth mesh), the offset of the rays that
@@ -193,7 +197,8 @@ def shade_hit(packed, obj, part, o, d, t, node, shadows, rc, record, counts):
     Ng = n_out if entering else mul(n_out, -1.0)
     N = shading_normal(packed, obj, part, o, d, t, Ng)
     eps = offset_size(packed, p, o, t)
-    local, od = local_light(packed, obj, p, N, Ng, mul(d, -1.0), n_out, eps, node, shadows, rc, record, counts)
+    local, od = local_light(packed, obj, p, N, Ng, mul(d, -1.0), n_out, eps, node, shadows, rc, record, counts,
+                            casters)
     return p, n_out, entering, Ng, N, eps, local, od
 
 

@@ -94,7 +94,7 @@ def trace_ray(packed, o, d, stack, nodes, shadows, rc, record, counts, sample):
                 nodes[node, N_STOP] = STOP_MISS
             continue
         p, n_out, entering, Ng, N, eps, local, od = shade_hit(packed, obj, part, o, d, t, node, shadows, rc,
-                                                              record and node >= 0, counts)
+                                                              record and node >= 0, counts, stack[:0, :0])
         r, g, b = r + w * local[0], g + w * local[1], b + w * local[2]
 
         # Secondary rays (slides 17–20); the transmitted one is pushed first so
@@ -168,7 +168,7 @@ _RUN = BATCH
 
 
 @jit
-def render_runs(packed, pixels, s0, s1, out, rows, pool, batch, hits, counts, next_run, w):
+def render_runs(packed, pixels, s0, s1, out, rows, pool, batch, hits, casters, counts, next_run, w):
     """Worker w's share of tracing samples s0..s1−1 of each (i, j) in ``pixels`` into
     ``out`` (sums): pixel k's into row ``rows[k]`` of it.
 
@@ -188,5 +188,6 @@ def render_runs(packed, pixels, s0, s1, out, rows, pool, batch, hits, counts, ne
     run = take(next_run)
     while run < runs:
         start = run * _RUN
-        trace_run(packed, pixels, start, min(start + _RUN, n), s0, s1, out, rows, pool, batch, hits, counts[w], rc)
+        trace_run(packed, pixels, start, min(start + _RUN, n), s0, s1, out, rows, pool, batch, hits, casters, counts[w],
+                  rc)
         run = take(next_run)
