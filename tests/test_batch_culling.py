@@ -74,6 +74,31 @@ def _batch_of(origins, directions, width=None):
     return table
 
 
+def _grazing_shadows(packed, rng, obj, light, count):
+    """Rays o + d whose points o + d see light ``light`` past ball ``obj`` (untransformed):
+    the first point's segment to the light passes the centre at r(1 − 1e-9), a little
+    before it ends, and the others lie farther out, side by side on a line."""
+    c, r = packed.obj_f[obj, :3], packed.obj_f[obj, 3]
+    source = packed.lights[light, L_POSITION:L_POSITION + 3]
+    w = c - source
+    along = np.linalg.norm(w)
+    side = _unit(np.cross(w, rng.normal(size=3)))
+    sin_a = r * (1.0 - 1e-9) / along
+    e = w / along * math.sqrt(1.0 - sin_a ** 2) + side * sin_a     # from the light, grazing the ball
+    closest = source + e * along * math.sqrt(1.0 - sin_a ** 2)
+    away = _unit(closest - c)
+    points = closest + e * 1e-3 * along + away * rng.uniform(0.0, 1.0, (count, 1)) * rng.uniform(0.0, 1.0)
+    points[0] = closest + e * 1e-3 * along
+    directions = _unit(rng.normal(size=(count, 3)))
+    return points - directions, directions
+
+
+def _lists_for(packed, seed):
+    """A seeded generator, the numbers of objects and lights, and a table for their lists."""
+    objects, lights = packed.obj_i.shape[0], packed.lights.shape[0]
+    return np.random.default_rng(seed), objects, lights, np.zeros((lights + 1, objects + 1))
+
+
 def _kept(casters, row) -> set[int]:
     return {int(x) for x in casters[row, 1:1 + int(casters[row, 0])]}
 
@@ -116,9 +141,7 @@ def test_a_batch_keeps_every_object_one_of_its_rays_meets(packed, python_batch):
     """Random batches (origins spread 0 to 3, directions within 0 to 2 radians of one
     another), grazing ones among them: every object a ray meets, at any t, is kept."""
     first_hit = reference.kernel_shapes().first_hit
-    rng = np.random.default_rng(11)
-    objects, light_rows = packed.obj_i.shape[0], packed.lights.shape[0]
-    casters = np.zeros((light_rows + 1, objects + 1))
+    rng, objects, light_rows, casters = _lists_for(packed, 11)
     kept_pairs = all_pairs = met = 0
     for trial in range(160):
         n = int(rng.integers(1, 129))
@@ -143,25 +166,30 @@ def test_a_batch_keeps_every_object_one_of_its_rays_meets(packed, python_batch):
 
 
 def test_the_shadow_rays_of_a_batch_keep_every_object_they_meet(packed, python_batch):
-    """The hits of random batches (as the nearest hit finds them), and grazing ones: every
-    object a segment from a hit to a light crosses is kept for that light."""
+    """The hits of random batches from an eye (as the nearest hit finds them), and batches
+    of points whose shadow rays to a light pass a ball as near as they can and still cross
+    it: every object a segment from a hit to a light crosses is kept for that light."""
     shapes_as_python = reference.kernel_shapes()
-    rng = np.random.default_rng(5)
-    objects, lights = packed.obj_i.shape[0], packed.lights.shape[0]
-    casters = np.zeros((lights + 1, objects + 1))
+    rng, objects, lights, casters = _lists_for(packed, 5)
     crossed = kept_pairs = all_pairs = 0
-    for trial in range(80):
+    for trial in range(100):
         n = int(rng.integers(1, 129))
-        spread = rng.choice([0.0, 0.05, 1.0])
-        eye = rng.uniform([-3.0, 0.5, -1.0], [3.0, 3.0, 1.0])
-        aim = rng.uniform([-3.0, 0.0, 3.0], [3.0, 2.5, 8.0])
-        origins = np.repeat(eye[None], n, axis=0)
-        directions = _unit(aim + spread * rng.normal(size=(n, 3)) - eye)
-        table = _batch_of(origins, directions)
-        hits = np.zeros((3, table.shape[1]))
-        for k, (o, d) in enumerate(zip(origins, directions)):
-            found = reference.nearest_hit(packed, tuple(o), tuple(d), -1)
-            hits[:, k] = found if found is not None else (math.inf, -1.0, -1.0)
+        if trial % 5 == 0:
+            origins, directions = _grazing_shadows(packed, rng, int(rng.integers(0, 40)), trial % lights, n)
+            table = _batch_of(origins, directions)
+            hits = np.zeros((3, table.shape[1]))
+            hits[0, :n], hits[1, :n] = 1.0, 40.0           # hits at o + d, on the floor box (object 40)
+        else:
+            spread = rng.choice([0.0, 0.05, 1.0])
+            eye = rng.uniform([-3.0, 0.5, -1.0], [3.0, 3.0, 1.0])
+            aim = rng.uniform([-3.0, 0.0, 3.0], [3.0, 2.5, 8.0])
+            origins = np.repeat(eye[None], n, axis=0)
+            directions = _unit(aim + spread * rng.normal(size=(n, 3)) - eye)
+            table = _batch_of(origins, directions)
+            hits = np.zeros((3, table.shape[1]))
+            for k, (o, d) in enumerate(zip(origins, directions)):
+                found = reference.nearest_hit(packed, tuple(o), tuple(d), -1)
+                hits[:, k] = found if found is not None else (math.inf, -1.0, -1.0)
         python_batch["shadow_casters"](packed, table, n, hits, casters)
         if not (hits[1, :n] >= 0).any():
             continue
