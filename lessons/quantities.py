@@ -356,17 +356,10 @@ def object_space_ray(ray: tracer.Ray, scene: tracer.Scene):
 
 def object_anchor(scene: tracer.Scene, name: str) -> np.ndarray:
     """Where a label points at an object: the centre of its bounds (a plane: its point)."""
-    from tracer import shapes  # noqa: PLC0415
-
-    k = object_index(scene, name)
-    obj = scene.objects[k]
-    points = shapes.of(obj.shape).bounds(obj.shape)
+    obj = scene.objects[object_index(scene, name)]
+    points = obj.world_bounds()
     if points is None:
-        points = [getattr(obj.shape, "point", (0.0, 0.0, 0.0))]
-    points = np.asarray(points, np.float64)
-    if obj.transform is not None:
-        a = obj.transform.array
-        points = points @ a[:3, :3].T + a[:3, 3]
+        points = obj.to_world([getattr(obj.shape, "point", (0.0, 0.0, 0.0))])
     return 0.5 * (points.min(axis=0) + points.max(axis=0))
 
 

@@ -18,9 +18,11 @@ from conftest import make_scene
 from test_batch import batch_as_python
 
 TOLERANCE = 1e-12
+#: The crowd's balls: objects 0..BALLS−1, untransformed spheres; the floor box is object BALLS.
+BALLS = 40
 
 
-def crowd(balls: int = 40, seed: int = 3) -> dict:
+def crowd(balls: int = BALLS, seed: int = 3) -> dict:
     """Small balls in a cloud over a floor, with a mirror, glass, every other shape and a
     transformed ball among them, and two lights: a batch's rays pass near few of them."""
     rng = np.random.default_rng(seed)
@@ -151,7 +153,7 @@ def test_a_batch_keeps_every_object_one_of_its_rays_meets(packed, python_batch):
         origins = centre + spread * rng.uniform(-1.0, 1.0, (n, 3))
         directions = _unit(axis + angle * rng.normal(size=(n, 3)))
         if trial % 4 == 0:                                  # a batch that grazes one ball
-            origins, directions = _grazing(packed, rng, int(rng.integers(0, 40)), n, narrow=trial % 8 == 0)
+            origins, directions = _grazing(packed, rng, int(rng.integers(0, BALLS)), n, narrow=trial % 8 == 0)
         python_batch["may_be_hit"](packed, _batch_of(origins, directions), n, casters, light_rows)
         kept = _kept(casters, light_rows)
         for o, d in zip(origins, directions):
@@ -175,10 +177,10 @@ def test_the_shadow_rays_of_a_batch_keep_every_object_they_meet(packed, python_b
     for trial in range(100):
         n = int(rng.integers(1, 129))
         if trial % 5 == 0:
-            origins, directions = _grazing_shadows(packed, rng, int(rng.integers(0, 40)), trial % lights, n)
+            origins, directions = _grazing_shadows(packed, rng, int(rng.integers(0, BALLS)), trial % lights, n)
             table = _batch_of(origins, directions)
             hits = np.zeros((3, table.shape[1]))
-            hits[0, :n], hits[1, :n] = 1.0, 40.0           # hits at o + d, on the floor box (object 40)
+            hits[0, :n], hits[1, :n] = 1.0, float(BALLS)   # hits at o + d, on the floor box
         else:
             spread = rng.choice([0.0, 0.05, 1.0])
             eye = rng.uniform([-3.0, 0.5, -1.0], [3.0, 3.0, 1.0])

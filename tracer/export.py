@@ -71,7 +71,7 @@ def scene_to_pyvista(scene: Scene, plane_size: float | None = None):
     times the size of the rest) around the scene."""
     import pyvista  # noqa: PLC0415
 
-    finite = [p for p in (_world(o, shapes.of(o.shape).bounds(o.shape)) for o in scene.objects) if p is not None]
+    finite = [p for p in (o.world_bounds() for o in scene.objects) if p is not None]
     points = np.concatenate(finite + [np.zeros((1, 3))])
     center = 0.5 * (points.min(axis=0) + points.max(axis=0))
     extent = (plane_size / 2 if plane_size else 2.0 * max(float(np.ptp(points, axis=0).max()), 1.0))
@@ -81,19 +81,12 @@ def scene_to_pyvista(scene: Scene, plane_size: float | None = None):
         local_center = center if obj.transform is None else \
             np.linalg.solve(obj.transform.array, np.append(center, 1.0))[:3]
         positions, _, faces = module.preview(obj.shape, local_center, extent)
-        positions = _world(obj, np.asarray(positions, np.float64))
+        positions = obj.to_world(positions)
         faces = np.asarray(faces, np.int64).reshape(-1, 3)
         mesh = pyvista.PolyData(positions, faces=np.column_stack([np.full(len(faces), 3), faces]).ravel())
         mesh.field_data["material"] = np.array([obj.material])
         blocks.append(mesh, obj.label(k))
     return blocks
-
-
-def _world(obj, points):
-    if points is None or obj.transform is None:
-        return points
-    m = obj.transform.array
-    return np.asarray(points, np.float64) @ m[:3, :3].T + m[:3, 3]
 
 
 def write_vtp(tree: PixelTree, path) -> None:

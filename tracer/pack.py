@@ -128,13 +128,12 @@ def _bounding_sphere(thing, forward: np.ndarray) -> tuple[float, float, float, f
     the object."""
     shape = thing.shape
     if thing.kind == "sphere":
-        center = forward[:3, :3] @ np.asarray(shape.center, np.float64) + forward[:3, 3]
+        center = thing.to_world([shape.center])[0]
         radius = shape.radius * np.linalg.norm(forward[:3, :3], 2)
     else:
-        points = shapes.of(shape).bounds(shape)
+        points = thing.world_bounds()
         if points is None:
             return (0.0, 0.0, 0.0, math.inf)
-        points = np.asarray(points, np.float64) @ forward[:3, :3].T + forward[:3, 3]
         center = (points.min(axis=0) + points.max(axis=0)) / 2
         radius = float(np.sqrt(((points - center) ** 2).sum(axis=1).max()))
     radius += 1e-6 * (float(np.abs(center).max()) + radius)

@@ -121,6 +121,22 @@ class SceneObject:
         """``name`` if given, else ``"sphere 2"``-style, as the ray trees show it."""
         return self.name if self.name else f"{self.kind} {index}"
 
+    def world_bounds(self) -> np.ndarray | None:
+        """Points in world space whose convex hull holds the object (its shape's
+        ``bounds`` carried by its transform); None for an infinite one (a plane)."""
+        from tracer import shapes  # noqa: PLC0415 -- the shape modules bring numba; a scene alone does not
+
+        points = shapes.of(self.shape).bounds(self.shape)
+        return None if points is None else self.to_world(points)
+
+    def to_world(self, points) -> np.ndarray:
+        """Object-space points (n, 3) carried to world space by the object's transform."""
+        points = np.asarray(points, np.float64)
+        if self.transform is None:
+            return points
+        m = self.transform.array
+        return points @ m[:3, :3].T + m[:3, 3]
+
 
 @dataclass(frozen=True)
 class Scene:

@@ -69,14 +69,7 @@ def object_mesh(obj: SceneObject, extent: float, center) -> MeshArrays:
 
 def _finite_points(obj: SceneObject) -> np.ndarray | None:
     """Points whose bounding box bounds the object in world space; None if it is infinite."""
-    points = shapes.of(obj.shape).bounds(obj.shape)
-    if points is None:
-        return None
-    points = np.asarray(points, np.float64)
-    if obj.transform is not None:
-        m = obj.transform.array
-        points = points @ m[:3, :3].T + m[:3, 3]
-    return points
+    return obj.world_bounds()
 
 
 def scene_extent(scene: Scene, lights: bool = True) -> tuple[np.ndarray, float]:
