@@ -11,6 +11,7 @@ import pytest
 
 import tracer
 from tracer import layout as L
+from tracer.compile_apart import COMPILE_HERE
 from tracer.pack import pack
 
 from benchmarks.errors import image_error
@@ -32,7 +33,7 @@ def test_the_float32_kernel_does_no_float64_arithmetic(tmp_path):
     """Compiled afresh (numba shows no code it loaded from its cache), the whole image
     kernel, every shape included, holds no double add, multiply, divide, compare or
     square root; a float64 dot product, compiled beside it, shows the count can fail."""
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), COMPILE_HERE: "1"}   # the IR is this process's
     done = subprocess.run([sys.executable, "-c", _CHECK], env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     counts = json.loads(done.stdout.strip().splitlines()[-1])

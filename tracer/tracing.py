@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tracer import layout as L
+from tracer import compile_apart, layout as L
 from tracer.pack import Packed, pack, precision_of
 from tracer.scene import Scene
 
@@ -171,9 +171,9 @@ def render_pixels(packed: Packed, pixels: np.ndarray, s0: int, s1: int,
     counts = np.zeros((workers, 16), np.int64)
     next_run = np.zeros(1, np.int64)
     what = "image" if precision == "float64" else f"{precision} image"
-    if what not in _compiled:
-        _announce_compile(what, lambda: k.render_runs(packed, pixels[:0], 0, 0, out[:0], rows[:0], *work[0], counts,
-                                                      np.zeros(1, np.int64), 0))
+    if what not in _compiled:               # loaded from numba's cache, or compiled apart (tracer.compile_apart)
+        _announce_compile(what, lambda: compile_apart.first_call(k.render_runs, lambda: k.render_runs(
+            packed, pixels[:0], 0, 0, out[:0], rows[:0], *work[0], counts, np.zeros(1, np.int64), 0), precision))
     _side_by_side(lambda w: k.render_runs(packed, pixels, s0, s1, out, rows, *work[w], counts, next_run, w), workers)
     return out, counts[:, :4].sum(axis=0)
 
