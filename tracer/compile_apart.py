@@ -3,7 +3,7 @@
 numba compiles a run of pixels (:func:`tracer.kernel.batch.trace_run`) as a function of its own,
 then links a copy of it into its caller (:func:`tracer.kernel.trace.render_runs`), where LLVM
 optimises it a second time and inlines calls the first pass left (the refracted direction, some
-shadow tests): that copy is 10-12% faster (docs/speed.md, "The code a process runs"). It is the
+shadow tests): that copy is about 10% faster (docs/speed.md, "The code a process runs"). It is the
 copy numba writes to its cache, and the one a process that loads the kernel from the cache runs.
 But in the process that compiled, the caller's calls go to the first version, whose name was
 defined first, so a user's first session, and a benchmark run from a fresh install, ran the
@@ -20,10 +20,13 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 #: Set (to anything but "" or "0") to compile the kernels in the calling process.
 COMPILE_HERE = "RAYTREE_COMPILE_HERE"
+# One first call at a time: a second thread's waits, then finds the kernel the first one loaded.
+_first_calls = threading.Lock()
 
 
 class _NotCached(Exception):
@@ -36,6 +39,11 @@ def first_call(dispatcher, call, precision: str, stream=None):
     first (it writes the cache) and ``call()`` then loads it."""
     if os.environ.get(COMPILE_HERE, "") not in ("", "0"):
         return call()
+    with _first_calls:
+        return _first_call(dispatcher, call, precision, stream)
+
+
+def _first_call(dispatcher, call, precision: str, stream):
     from numba.core import event  # noqa: PLC0415 -- numba only when tracing
 
     class _Refuse(event.Listener):
@@ -58,6 +66,9 @@ def first_call(dispatcher, call, precision: str, stream=None):
     return call()
 
 
+_CHILD = "from tracer.compile_apart import compile_here; compile_here"
+
+
 def compile_in_child(precision: str) -> str:
     """Compile the image kernel of ``precision`` in a child process, into numba's cache (the
     one this process uses); "" when it did, else why not."""
@@ -67,8 +78,8 @@ def compile_in_child(precision: str) -> str:
     env = dict(os.environ, NUMBA_CACHE_DIR=numba.config.CACHE_DIR, **{COMPILE_HERE: "1"})
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH", "")) if p)
     try:
-        done = subprocess.run([sys.executable, "-c", f"from tracer.compile_apart import compile_here; compile_here({precision!r})"], env=env,
-                              stdin=subprocess.DEVNULL, capture_output=True, text=True, check=False)
+        done = subprocess.run([sys.executable, "-c", f"{_CHILD}({precision!r})"], env=env, stdin=subprocess.DEVNULL,
+                              capture_output=True, text=True, check=False)
     except OSError as error:
         return str(error)
     if done.returncode != 0:
