@@ -53,15 +53,15 @@ def test_a_function_not_compiled_yet_is_compiled_in_a_child(monkeypatch):
     f = _fresh_function()
 
     def child(precision):
-        asked.append(precision)
+        asked.append((precision, compile_apart.compiling_apart()))
         f(1)             # stands in for the child writing the cache: the call below finds it
         return ""
     monkeypatch.setattr(compile_apart, "compile_in_child", child)
     monkeypatch.delenv(compile_apart.COMPILE_HERE, raising=False)
     assert compile_apart.first_call(f, lambda: f(21), "float64") == 42
-    assert asked == ["float64"]
+    assert asked == [("float64", True)] and not compile_apart.compiling_apart()
     assert compile_apart.first_call(f, lambda: f(4), "float64") == 8     # already there: no child
-    assert asked == ["float64"]
+    assert len(asked) == 1
 
 
 def test_where_the_child_fails_it_compiles_here_and_says_so(monkeypatch, capsys):

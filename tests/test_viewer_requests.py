@@ -1,10 +1,12 @@
-"""The viewer's worker loads the ray-tree kernel after the first image, not before it."""
+"""The viewer's worker loads the ray-tree kernel after the first image, not before it (but
+beside the image kernel's compile where a child process does that)."""
 
 import threading
 from types import SimpleNamespace
 
 import pytest
 
+from tracer import compile_apart
 from tracer.progressive import Progress
 from viewer import requests
 from viewer.state import ViewerState
@@ -61,4 +63,14 @@ def test_a_tree_asked_for_ends_the_wait(monkeypatch):
 ])
 def test_the_viewer_lets_the_warm_up_start_once_the_image_kernel_is_done(generation, state, images, ready):
     progressive = SimpleNamespace(image_generation=images, progress=Progress(generation=generation, state=state))
-    assert ViewerState._image_kernel_loaded(SimpleNamespace(progressive=progressive)) is ready
+    assert ViewerState._ray_tree_kernel_may_load(SimpleNamespace(progressive=progressive)) is ready
+
+
+def test_the_warm_up_starts_while_a_child_process_compiles_the_image_kernel(monkeypatch):
+    """The image kernel compiling in a child (tracer.compile_apart) leaves this process's
+    numba free: the ray-tree kernel may load beside it, before the first image is up."""
+    progressive = SimpleNamespace(image_generation=0, progress=Progress(generation=1, state="starting"))
+    state = SimpleNamespace(progressive=progressive)
+    assert ViewerState._ray_tree_kernel_may_load(state) is False
+    monkeypatch.setattr(compile_apart, "_in_child", SimpleNamespace(is_set=lambda: True))
+    assert ViewerState._ray_tree_kernel_may_load(state) is True

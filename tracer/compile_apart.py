@@ -27,6 +27,14 @@ from pathlib import Path
 COMPILE_HERE = "RAYTREE_COMPILE_HERE"
 # One first call at a time: a second thread's waits, then finds the kernel the first one loaded.
 _first_calls = threading.Lock()
+_in_child = threading.Event()
+
+
+def compiling_apart() -> bool:
+    """Is a child process compiling the image kernel for this one now? (This process's numba,
+    which compiles one function at a time, is free meanwhile: the viewer compiles its ray-tree
+    kernel then.)"""
+    return _in_child.is_set()
 
 
 class _NotCached(Exception):
@@ -59,7 +67,11 @@ def _first_call(dispatcher, call, precision: str, stream):
             return call()
     except _NotCached:
         pass
-    failure = compile_in_child(precision)
+    _in_child.set()
+    try:
+        failure = compile_in_child(precision)
+    finally:
+        _in_child.clear()
     if failure:
         print(f"raytree: compiling in a separate process failed ({failure}); compiling here instead",
               file=stream if stream is not None else sys.stderr, flush=True)

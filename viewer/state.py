@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 import tracer
+from tracer import compile_apart
 from tracer.progressive import ProgressiveRenderer
 from viewer.arrangement import Panes
 from viewer.edits import checked, with_camera, with_light, with_material, with_settings
@@ -91,17 +92,20 @@ class ViewerState(FileMethods):
         self.center, self.radius = np.zeros(3), 1.0    # the scene's bounding sphere, set by _take
         self.progressive = ProgressiveRenderer()
         self.orbit = OrbitCamera((0, 0, 0), 10, DEFAULT_YAW, DEFAULT_PITCH)
-        self._requests = RayRequests(warm_up_after=self._image_kernel_loaded)
+        self._requests = RayRequests(warm_up_after=self._ray_tree_kernel_may_load)
         self._files = FileJobs()
         self._watch = FileWatch()
         self._take(scene, remember=False, refit=True)
 
-    def _image_kernel_loaded(self) -> bool:
-        """The first image is up (its kernel compiled), or none is on its way (the worker
-        asks from its own thread, maybe before the first image's job has been started)."""
+    def _ray_tree_kernel_may_load(self) -> bool:
+        """The first image is up (its kernel loaded), or none is on its way (the worker asks
+        from its own thread, maybe before the first image's job has been started), or a
+        child process compiles the image kernel (tracer.compile_apart): this process's
+        numba is free meanwhile, so the ray-tree kernel compiles beside it, on the other core."""
         p = self.progressive
         progress = p.progress
-        return p.image_generation > 0 or (progress.generation > 0 and progress.state not in ("starting", "running"))
+        return (p.image_generation > 0 or (progress.generation > 0 and progress.state not in ("starting", "running"))
+                or compile_apart.compiling_apart())
 
     # ---- the scene and its edits --------------------------------------------------------
 
