@@ -2,8 +2,8 @@
 
 numba compiles a run of pixels (:func:`tracer.kernel.batch.trace_run`) as a function of its own,
 then links a copy of it into its caller (:func:`tracer.kernel.trace.render_runs`), where LLVM
-optimises it a second time and inlines calls the first pass left (the refracted direction, some
-shadow tests): that copy is about 10% faster (docs/speed.md, "The code a process runs"). It is the
+optimises it a second time and inlines calls the first pass left (a ball's shadow test, the
+reflected direction): that copy is about 10% faster (docs/speed.md, "The code a process runs"). It is the
 copy numba writes to its cache, and the one a process that loads the kernel from the cache runs.
 But in the process that compiled, the caller's calls go to the first version, whose name was
 defined first, so a user's first session, and a benchmark run from a fresh install, ran the

@@ -67,11 +67,6 @@ def object_mesh(obj: SceneObject, extent: float, center) -> MeshArrays:
     return transform_mesh(mesh, matrix) if matrix is not None else mesh
 
 
-def _finite_points(obj: SceneObject) -> np.ndarray | None:
-    """Points whose bounding box bounds the object in world space; None if it is infinite."""
-    return obj.world_bounds()
-
-
 def scene_extent(scene: Scene, lights: bool = True) -> tuple[np.ndarray, float]:
     """(center (3,), radius) of a sphere around the finite objects, the lights, the
     VRP, the eye and the view window: what the observer camera has to see.
@@ -83,7 +78,7 @@ def scene_extent(scene: Scene, lights: bool = True) -> tuple[np.ndarray, float]:
     parts = [np.asarray(camera.vrp, np.float64)[None], camera.eye_world[None], camera.window_corners_world()]
     if lights:
         parts += [np.asarray(light.position, np.float64)[None] for light in scene.lights]
-    parts += [p for p in map(_finite_points, scene.objects) if p is not None]
+    parts += [p for p in (o.world_bounds() for o in scene.objects) if p is not None]
     points = np.concatenate(parts)
     lo, hi = points.min(axis=0), points.max(axis=0)
     center = 0.5 * (lo + hi)
