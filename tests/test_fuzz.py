@@ -20,7 +20,7 @@ command accepts traces in milliseconds and the ones it refuses exercise the refu
 In CI each test runs ``RAYTREE_FUZZ_EXAMPLES`` cases (default 1000, 3000 in all, about
 45 s on two cores); a longer run, and another seed:
 
-    RAYTREE_FUZZ_EXAMPLES=20000 RAYTREE_FUZZ_SEED=7 python -m pytest tests/test_fuzz.py -p no:xdist
+    RAYTREE_FUZZ_EXAMPLES=20000 RAYTREE_FUZZ_SEED=7 python -m pytest tests/test_fuzz.py -n 0
 """
 
 from __future__ import annotations
