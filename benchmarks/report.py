@@ -47,8 +47,11 @@ def headline_slowed(r: dict) -> str:
     """' — the machine ran N× slower …' where the headline's speed probe says so, else ''."""
     best = fastest_probe(r)
     ratio = r["headline_load"].slowed(best) if best else None
-    return (f" — **the machine ran slower while it was measured** (its speed probe took {ratio:.2f}× the "
-            "run's fastest): rerun for figures to compare") if ratio else ""
+    if not ratio:
+        return ""
+    slow = max(r["headline_load"].probe)
+    return (f" — **the machine ran slower while it was measured** (the headline's speed probe took "
+            f"{slow * 1e3:.1f} ms, {ratio:.2f}× the run's fastest, {best * 1e3:.1f} ms): rerun for figures to compare")
 
 
 def machine_section(r: dict) -> list[str]:

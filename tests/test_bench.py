@@ -258,7 +258,7 @@ def test_a_stretch_is_flagged_slowed_by_its_speed_probe_against_the_run_s_fastes
     assert report.fastest_probe(calm) == 0.010 and report.headline_slowed(calm) == ""
     slowed = {**calm, "headline_load": load(0.016, 0.011)}
     assert load(0.016, 0.011).slowed(0.010) == pytest.approx(1.6) and load(0.011, 0.011).slowed(0.010) is None
-    assert SLOW_PROBE < 1.6 and "1.60×" in report.headline_slowed(slowed)
+    assert SLOW_PROBE < 1.6 and "took 16.0 ms, 1.60× the run's fastest, 10.0 ms" in report.headline_slowed(slowed)
 
     calls = iter([0.25, 0.5])
 
