@@ -198,8 +198,7 @@ def may_be_hit(packed, batch, n, casters, row):
         return
     cos_t = min(cos_t, 1.0)
     sin_t = math.sqrt(1.0 - cos_t * cos_t)
-    m = (0.5 * (lo0 + hi0), 0.5 * (lo1 + hi1), 0.5 * (lo2 + hi2))
-    rho = 0.5 * math.sqrt((hi0 - lo0) ** 2 + (hi1 - lo1) ** 2 + (hi2 - lo2) ** 2)
+    m, rho = _ball_around(lo0, lo1, lo2, hi0, hi1, hi2)
     count = 0
     for obj in range(objects):
         c, r = row3(packed.bound[obj], 0), packed.bound[obj, 3]
@@ -208,7 +207,7 @@ def may_be_hit(packed, batch, n, casters, row):
         reach = r + rho + _margin(packed, max_abs(m) + rho + max_abs(c) + r + far)
         keep = True
         if far > reach:
-            cos_p = (w[0] * a0 + w[1] * a1 + w[2] * a2) / far
+            cos_p = dot(w, (a0, a1, a2)) / far
             if cos_p < cos_t:               # c lies outside the cone
                 sin_p = math.sqrt(max(1.0 - cos_p * cos_p, 0.0))
                 gap = far
@@ -219,6 +218,13 @@ def may_be_hit(packed, batch, n, casters, row):
             casters[row, 1 + count] = obj
             count += 1
     casters[row, 0] = count
+
+
+@inline
+def _ball_around(lo0, lo1, lo2, hi0, hi1, hi2):
+    """The centre and half diagonal of the box lo..hi: a ball around the points in it."""
+    m = (0.5 * (lo0 + hi0), 0.5 * (lo1 + hi1), 0.5 * (lo2 + hi2))
+    return m, 0.5 * math.sqrt((hi0 - lo0) ** 2 + (hi1 - lo1) ** 2 + (hi2 - lo2) ** 2)
 
 
 @inline
@@ -253,8 +259,7 @@ def shadow_casters(packed, batch, n, hits, casters):
         size = max(size, abs(batch[0, k]) + abs(batch[1, k]) + abs(batch[2, k]) + t) if hit else size
     if not hi0 >= lo0:          # no hit: no shadow ray
         return
-    m = (0.5 * (lo0 + hi0), 0.5 * (lo1 + hi1), 0.5 * (lo2 + hi2))
-    rho = 0.5 * math.sqrt((hi0 - lo0) ** 2 + (hi1 - lo1) ** 2 + (hi2 - lo2) ** 2)
+    m, rho = _ball_around(lo0, lo1, lo2, hi0, hi1, hi2)
     objects = packed.obj_i.shape[0]
     for light in range(packed.lights.shape[0]):
         source = row3(packed.lights[light], L_POSITION)
